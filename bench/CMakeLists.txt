@@ -1,0 +1,1 @@
+# benchmarks (JSON output); filled by the issues that measure things

@@ -1,0 +1,3 @@
+add_executable(neck_controller src/main.cpp)
+target_link_libraries(neck_controller PRIVATE panohead_config)
+panohead_warnings(neck_controller)

@@ -1,0 +1,44 @@
+#include "panohead/cli.hpp"
+
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+using panohead::cli::Parser;
+using panohead::cli::UsageError;
+
+TEST(Cli, ParsesOptionsFlagsAndPositionals) {
+  Parser p("prog", "summary");
+  p.option("config", "FILE", "config").option("can", "IF", "iface", "vcan0").flag("verbose", "more");
+  const char* argv[] = {"prog", "run", "--config", "a.yaml", "--verbose", "--can=vcan1", "extra"};
+  p.parse(7, argv);
+  EXPECT_EQ(p.value("config"), "a.yaml");
+  EXPECT_EQ(p.value("can"), "vcan1");
+  EXPECT_TRUE(p.is_set("verbose"));
+  EXPECT_EQ(p.positionals(), (std::vector<std::string>{"run", "extra"}));
+}
+
+TEST(Cli, DefaultsHelpAndVersion) {
+  Parser p("prog", "summary");
+  p.option("can", "IF", "iface", "vcan0");
+  const char* argv[] = {"prog", "--help", "--version"};
+  p.parse(3, argv);
+  EXPECT_TRUE(p.help_requested());
+  EXPECT_TRUE(p.version_requested());
+  EXPECT_EQ(p.value("can"), "vcan0");
+  std::ostringstream out;
+  p.print_help(out);
+  EXPECT_NE(out.str().find("--can IF"), std::string::npos);
+  EXPECT_NE(out.str().find("(default: vcan0)"), std::string::npos);
+}
+
+TEST(Cli, UnknownOptionAndMissingValueAreErrors) {
+  Parser p("prog", "summary");
+  p.option("config", "FILE", "config");
+  const char* bad[] = {"prog", "--confg", "x"};
+  EXPECT_THROW(p.parse(3, bad), UsageError);
+  Parser q("prog", "summary");
+  q.option("config", "FILE", "config");
+  const char* missing[] = {"prog", "--config"};
+  EXPECT_THROW(q.parse(2, missing), UsageError);
+}
