@@ -1,49 +1,55 @@
-// vision_pc: the vision process (SPEC §2-§3) and its offline tools.
+// vision_pc: the vision process (SPEC §2-§3) and its offline tools, as subcommands.
+#include <cstring>
 #include <iostream>
 
+#include "commands.hpp"
 #include "panohead/cli.hpp"
-#include "panohead/config.hpp"
 
 namespace {
 
-struct VisionConfig {
-  std::string calib_file;
-  int domain_id = 0;
+struct Command {
+  const char* name;
+  int (*run)(int, char**);
+  const char* help;
 };
 
-VisionConfig load_config(const std::string& path) {
-  auto reader = panohead::config::Reader::from_file(path);
-  auto root = reader.root();
-  VisionConfig c;
-  c.calib_file = root.text("calib_file", std::string("calib/default_rig.yaml"));
-  c.domain_id = static_cast<int>(root.section("dds").integer("domain_id", 0, 232, 0));
-  reader.finish();
-  return c;
+constexpr Command kCommands[] = {
+    {"run", panohead::vision::cmd_run, "the vision process: cameras in, gaze targets out over DDS (default)"},
+    {"detect", panohead::vision::cmd_detect, "run the perception pipeline offline on two PNG sequences"},
+    {"eval", panohead::vision::cmd_eval, "evaluate perception on rendered scenarios against ground truth"},
+    {"geometry", panohead::vision::cmd_geometry, "project / triangulate points with a rig calibration"},
+    {"mirror-design", panohead::vision::cmd_mirror_design, "design a hyperbolic mirror for a camera"},
+    {"calibrate", panohead::vision::cmd_calibrate, "calibrate a camera from checkerboard images (cv::omnidir)"},
+};
+
+void print_help() {
+  std::cout << "usage: vision_pc [COMMAND] [options]\n\n"
+               "panohead vision: omni capture, unwarping, motion segmentation, stereo depth, attention, gaze client.\n\n"
+               "commands:\n";
+  for (const auto& c : kCommands) std::cout << "  " << c.name << std::string(16 - std::strlen(c.name), ' ') << c.help << "\n";
+  std::cout << "\n'vision_pc COMMAND --help' shows a command's options; without a command, 'run' is used.\n";
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  panohead::cli::Parser cli("vision_pc", "panohead vision: omni capture, unwarping, motion segmentation, stereo depth, attention, gaze client.");
-  cli.option("config", "FILE", "YAML configuration (SPEC §7)", "config/vision_pc.yaml");
-  try {
-    cli.parse(argc, argv);
-    if (cli.help_requested()) {
-      cli.print_help(std::cout);
-      return 0;
-    }
-    if (cli.version_requested()) {
-      panohead::cli::print_version(std::cout, "vision_pc");
-      return 0;
-    }
-    const VisionConfig cfg = load_config(*cli.value("config"));
-    std::cout << "vision_pc: config " << *cli.value("config") << " ok (calib " << cfg.calib_file << ", DDS domain " << cfg.domain_id << ")\n";
+  if (argc >= 2 && (std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0)) {
+    print_help();
     return 0;
-  } catch (const panohead::cli::UsageError& e) {
-    std::cerr << "vision_pc: " << e.what() << "\n";
-    return 2;
-  } catch (const panohead::config::ConfigError& e) {
-    std::cerr << "vision_pc: config error: " << e.what() << "\n";
+  }
+  if (argc >= 2 && std::strcmp(argv[1], "--version") == 0) {
+    panohead::cli::print_version(std::cout, "vision_pc");
+    return 0;
+  }
+  if (argc >= 2 && argv[1][0] != '-') {
+    for (const auto& c : kCommands) {
+      if (std::strcmp(argv[1], c.name) == 0) return c.run(argc - 1, argv + 1);
+    }
+    std::cerr << "vision_pc: unknown command '" << argv[1] << "' (see vision_pc --help)\n";
     return 2;
   }
+  // No subcommand: the vision process itself, with all arguments.
+  char run_name[] = "run";
+  argv[0] = run_name;
+  return panohead::vision::cmd_run(argc, argv);
 }
