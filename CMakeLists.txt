@@ -56,3 +56,7 @@ add_subdirectory(sim_motor)
 add_subdirectory(neck_controller)
 add_subdirectory(vision_pc)
 add_subdirectory(bench)
+# The renderer's native core (issue #7) lives with its Python API in hil/render.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/hil/render/native/CMakeLists.txt)
+  add_subdirectory(hil/render/native)
+endif()
