@@ -1,5 +1,6 @@
-// SocketCAN backend against the real kernel: needs vcan0 (ci/vcan-run provides it); on a host
-// without CAN support these tests skip and say so. The error-path tests run everywhere.
+// SocketCAN backend against the real kernel. Convention: gtest suites whose name contains "Vcan"
+// need real vcan0/vcan1; ci/test runs them inside the VM (ctest -R Vcan) and on a host without CAN
+// they skip, saying why. The error-path tests run everywhere.
 #include "panohead/can/socketcan_bus.hpp"
 
 #include <gtest/gtest.h>
@@ -32,12 +33,12 @@ TEST(SocketCanBus, InvalidNameIsAClearError) {
   EXPECT_THROW(SocketCanBus("an-interface-name-far-too-long"), OpenError);
 }
 
-TEST(SocketCanBus, NonCanInterfaceIsRejected) {
+TEST(SocketCanBusVcan, NonCanInterfaceIsRejected) {
   if (!have_vcan0()) GTEST_SKIP() << "kernel without CAN: socket() itself fails, covered by MissingInterfaceIsAClearError";
   EXPECT_THROW(SocketCanBus("lo"), OpenError);
 }
 
-TEST(SocketCanBus, RoundTripWithKernelTimestampAndFilters) {
+TEST(SocketCanBusVcan, RoundTripWithKernelTimestampAndFilters) {
   REQUIRE_VCAN0();
   SocketCanBus tx("vcan0");
   SocketCanBus rx("vcan0");
@@ -63,7 +64,7 @@ TEST(SocketCanBus, RoundTripWithKernelTimestampAndFilters) {
   EXPECT_EQ(tx.receive(got, 10ms), Status::timeout);  // no own frames by default
 }
 
-TEST(SocketCanBus, ExtendedIdsAndInvalidFrames) {
+TEST(SocketCanBusVcan, ExtendedIdsAndInvalidFrames) {
   REQUIRE_VCAN0();
   SocketCanBus tx("vcan0");
   SocketCanBus rx("vcan0");
