@@ -51,3 +51,45 @@ target_link_libraries(panohead_can_protocol PUBLIC panohead_canbus PRIVATE panoh
 panohead_warnings(panohead_can_protocol)
 
 panohead_add_gtest(can_protocol_test SOURCES can/tests/can_protocol_test.cpp LIBS panohead_can_protocol)
+
+# DDS: C types from the IDL (idlc), Python types (idlc -l py, the cyclonedds plugin).
+find_package(CycloneDDS REQUIRED)
+find_package(tinyxml2 REQUIRED)
+find_program(PANOHEAD_IDLC idlc REQUIRED)  # Debian's cyclonedds-tools does not export an idlc target
+set(PANOHEAD_IDL ${CMAKE_CURRENT_SOURCE_DIR}/dds/panohead.idl)
+set(_dds_gen_dir ${CMAKE_BINARY_DIR}/generated/dds)
+set(_py_gen_dir ${CMAKE_BINARY_DIR}/generated/python)
+add_custom_command(
+  OUTPUT ${_dds_gen_dir}/panohead.c ${_dds_gen_dir}/panohead.h
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${_dds_gen_dir}
+  COMMAND ${PANOHEAD_IDLC} -o ${_dds_gen_dir} ${PANOHEAD_IDL}
+  DEPENDS ${PANOHEAD_IDL}
+  COMMENT "idlc: generating C types from panohead.idl"
+  VERBATIM)
+add_library(panohead_dds_types STATIC ${_dds_gen_dir}/panohead.c)
+target_include_directories(panohead_dds_types PUBLIC ${_dds_gen_dir})
+target_link_libraries(panohead_dds_types PUBLIC CycloneDDS::ddsc)
+
+# idlc -l py writes into the current directory, ignores -o, needs the venv's python3 first on PATH
+# and exits 0 even when it generated nothing: so check the outputs exist.
+get_filename_component(_py_bin_dir ${PANOHEAD_PYTHON} DIRECTORY)
+set(_py_outputs ${_py_gen_dir}/panohead/__init__.py ${_py_gen_dir}/panohead/_panohead.py)
+string(REPLACE ";" "|" _py_outputs_arg "${_py_outputs}")
+add_custom_command(
+  OUTPUT ${_py_outputs}
+  COMMAND ${CMAKE_COMMAND} -E rm -rf ${_py_gen_dir}/panohead
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${_py_gen_dir}
+  COMMAND ${CMAKE_COMMAND} -E env "PATH=${_py_bin_dir}:$ENV{PATH}" ${PANOHEAD_IDLC} -l py ${PANOHEAD_IDL}
+  COMMAND ${CMAKE_COMMAND} -DFILES=${_py_outputs_arg} -P ${CMAKE_CURRENT_SOURCE_DIR}/dds/check_generated.cmake
+  WORKING_DIRECTORY ${_py_gen_dir}
+  DEPENDS ${PANOHEAD_IDL}
+  COMMENT "idlc -l py: generating Python types from panohead.idl"
+  VERBATIM)
+add_custom_target(panohead_dds_python ALL DEPENDS ${_py_outputs})
+
+add_library(panohead_dds_qos dds/qos/src/qos_profile.cpp)
+target_include_directories(panohead_dds_qos PUBLIC dds/qos/include)
+target_compile_definitions(panohead_dds_qos PRIVATE PANOHEAD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_link_libraries(panohead_dds_qos PUBLIC CycloneDDS::ddsc PRIVATE tinyxml2::tinyxml2)
+panohead_warnings(panohead_dds_qos)
+panohead_add_gtest(dds_qos_test SOURCES dds/qos/tests/qos_profile_test.cpp LIBS panohead_dds_qos)
