@@ -6,7 +6,9 @@ add_library(panohead_geometry
   src/camera.cpp
   src/rig.cpp
   src/stereo.cpp
-  src/unwarp.cpp)
+  src/unwarp.cpp
+  src/design.cpp
+  src/calibrate.cpp)
 target_include_directories(panohead_geometry PUBLIC include)
 target_link_libraries(panohead_geometry
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc
@@ -14,13 +16,14 @@ target_link_libraries(panohead_geometry
 target_include_directories(panohead_geometry SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 panohead_warnings(panohead_geometry)
 
-add_library(panohead_geometry_commands src/commands.cpp)
+add_library(panohead_geometry_commands src/commands.cpp src/csv.cpp)
 target_include_directories(panohead_geometry_commands PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../src src)
 target_link_libraries(panohead_geometry_commands PUBLIC panohead_config PRIVATE panohead_geometry opencv_imgcodecs)
 panohead_warnings(panohead_geometry_commands)
 
 panohead_add_gtest(geometry_test
-  SOURCES tests/mirror_test.cpp tests/camera_test.cpp
+  SOURCES tests/mirror_test.cpp tests/camera_test.cpp tests/rig_test.cpp
+          tests/csv_test.cpp src/csv.cpp
   LIBS panohead_geometry panohead_config opencv_imgcodecs)
 if(TARGET geometry_test)
   target_include_directories(geometry_test PRIVATE src)
