@@ -93,3 +93,13 @@ target_compile_definitions(panohead_dds_qos PRIVATE PANOHEAD_SOURCE_DIR="${CMAKE
 target_link_libraries(panohead_dds_qos PUBLIC CycloneDDS::ddsc PRIVATE tinyxml2::tinyxml2)
 panohead_warnings(panohead_dds_qos)
 panohead_add_gtest(dds_qos_test SOURCES dds/qos/tests/qos_profile_test.cpp LIBS panohead_dds_qos)
+
+# DDS server library (owned entities, validation, ownership) and the fake-neck test responder.
+add_library(panohead_dds_server dds/server/src/server.cpp)
+target_include_directories(panohead_dds_server PUBLIC dds/server/include)
+target_link_libraries(panohead_dds_server PUBLIC panohead_dds_types panohead_dds_qos Threads::Threads)
+panohead_warnings(panohead_dds_server)
+
+add_executable(dds_test_responder dds/tools/test_responder.cpp)
+target_link_libraries(dds_test_responder PRIVATE panohead_dds_server panohead_config)
+panohead_warnings(dds_test_responder)
