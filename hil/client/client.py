@@ -82,8 +82,12 @@ class Client:
         self._r_st = DataReader(self.dp, t_st, qos=qos_for(T.TOPIC_STATUS))
         any_state = SampleState.Any | ViewState.Any | InstanceState.Any
         self._ws = WaitSet(self.dp)
-        for r in (self._r_rep, self._r_js, self._r_st):
-            self._ws.attach(ReadCondition(r, any_state))
+        # Conditions are kept referenced: a collected condition is deleted from the waitset.
+        self._conds = [ReadCondition(r, any_state) for r in (self._r_rep, self._r_js, self._r_st)]
+        for cond in self._conds:
+            self._ws.attach(cond)
+        self._entities = [t_req, t_rep, t_gaze, t_js, t_st, self._w_req, self._r_rep, self._w_gaze,
+                          self._r_js, self._r_st, *self._conds, self._ws]
         self.joint_state: T.JointState | None = None
         self.status: T.Status | None = None
         self._replies: dict[int, T.Reply] = {}
@@ -94,9 +98,14 @@ class Client:
 
     def close(self) -> None:
         """Deletes the participant: the server sees this client's writers vanish."""
-        if self.dp is not None:
-            self.dp._delete()
-            self.dp = None
+        if self.dp is None:
+            return
+        # Children first, then the participant (Entity.__del__ deletes once and forgets the handle).
+        for e in reversed(self._entities):
+            e.__del__()
+        self._entities.clear()
+        self.dp.__del__()
+        self.dp = None
 
     def __enter__(self):
         return self
