@@ -73,13 +73,15 @@ std::array<double, kMotorCount> Plant::gear_input_angles_rad() const {
   return {s_.joint[kJointYaw].angle_rad, ab.a, ab.b};
 }
 
+double Plant::bus_voltage_v(double sag_v) const {
+  double total_current = 0.0;
+  for (const auto& m : s_.motor) total_current += std::abs(m.current_a);
+  return std::max(0.0, p_.supply.nominal_v - sag_v - p_.supply.source_resistance_ohm * total_current);
+}
+
 void Plant::step(const PlantInputs& in) {
   for (int sub = 0; sub < p_.substeps; ++sub) {
-    // Supply: nominal minus injected sag minus source-resistance drop of the last sub-step.
-    double total_current = 0.0;
-    for (const auto& m : s_.motor) total_current += std::abs(m.current_a);
-    const double bus_v =
-        std::max(0.0, p_.supply.nominal_v - in.supply_sag_v - p_.supply.source_resistance_ohm * total_current);
+    const double bus_v = bus_voltage_v(in.supply_sag_v);
     s_.bus_voltage_v = bus_v;
 
     // 1. Gear torques from the present positions.

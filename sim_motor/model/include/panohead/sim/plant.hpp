@@ -84,6 +84,8 @@ class Plant {
   // Integrates exactly one period.
   void step(const PlantInputs& in);
   const PlantState& state() const { return s_; }
+  // Supply at the drives: nominal − sag − source resistance × Σ|i| (the value the next sub-step uses).
+  double bus_voltage_v(double sag_v) const;
   const PlantParams& params() const { return p_; }
   double period_s() const { return h_ * p_.substeps; }
   // Joint-side angle each gear output drives (yaw, pitch+roll, pitch−roll).

@@ -9,7 +9,8 @@ namespace panohead::sim {
 
 class Rng {
  public:
-  explicit Rng(std::uint64_t seed = 1) : state_(seed) {}
+  Rng() = default;
+  explicit Rng(std::uint64_t seed) : state_(seed) {}
   std::uint64_t next() {
     std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
     z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
@@ -27,7 +28,7 @@ class Rng {
   }
 
  private:
-  std::uint64_t state_;
+  std::uint64_t state_ = 1;
 };
 
 }  // namespace panohead::sim
