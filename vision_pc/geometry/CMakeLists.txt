@@ -22,7 +22,7 @@ target_link_libraries(panohead_geometry_commands PUBLIC panohead_config PRIVATE 
 panohead_warnings(panohead_geometry_commands)
 
 panohead_add_gtest(geometry_test
-  SOURCES tests/mirror_test.cpp tests/camera_test.cpp tests/rig_test.cpp tests/stereo_test.cpp tests/unwarp_test.cpp tests/design_test.cpp
+  SOURCES tests/mirror_test.cpp tests/camera_test.cpp tests/rig_test.cpp tests/stereo_test.cpp tests/unwarp_test.cpp tests/design_test.cpp tests/calibrate_test.cpp
           tests/csv_test.cpp src/csv.cpp
   LIBS panohead_geometry panohead_config opencv_imgcodecs)
 if(TARGET geometry_test)

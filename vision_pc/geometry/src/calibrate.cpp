@@ -1,5 +1,6 @@
 #include "panohead/geometry/calibrate.hpp"
 
+#include <cmath>
 #include <stdexcept>
 
 #include <opencv2/calib3d.hpp>
@@ -75,11 +76,23 @@ CameraCalibration to_camera_calibration(const OmnidirResult& r, const Mirror& mi
   CameraCalibration c;
   c.mirror = mirror;
   const double eta = mirror.eta();
+  // γ and ξ are strongly correlated for ξ near 1, so the calibrated ξ rarely equals the mirror's.
+  // Our model keeps the mirror's ξ; pick the focal that best matches omnidir's radial mapping
+  // ρ(ε) ∝ cos ε/(ξ − sin ε) over the mirror's valid elevations (least squares, closed form).
+  double num = 0.0, den = 0.0;
+  const double el0 = mirror.elevation_at_r(mirror.r_min_m), el1 = mirror.elevation_at_r(mirror.r_max_m);
+  for (int i = 0; i <= 100; ++i) {
+    const double el = el0 + (el1 - el0) * i / 100.0;
+    const double g_cal = std::cos(el) / (r.xi - std::sin(el)), g_mirror = eta * std::cos(el) / (mirror.xi() - std::sin(el));
+    num += g_cal * g_mirror;
+    den += g_mirror * g_mirror;
+  }
+  const double scale = num / den;  // fx = γ·scale (= γ/η when the two ξ agree)
   c.intrinsics.width_px = image_size.width;
   c.intrinsics.height_px = image_size.height;
-  c.intrinsics.fx_px = r.gamma1_px / eta;
-  c.intrinsics.fy_px = r.gamma2_px / eta;
-  c.intrinsics.skew = r.skew / eta;
+  c.intrinsics.fx_px = r.gamma1_px * scale;
+  c.intrinsics.fy_px = r.gamma2_px * scale;
+  c.intrinsics.skew = r.skew * scale;
   c.intrinsics.cx_px = r.cx_px;
   c.intrinsics.cy_px = r.cy_px;
   c.distortion = {r.k1 / (eta * eta), r.k2 / (eta * eta * eta * eta), r.p1 / eta, r.p2 / eta};

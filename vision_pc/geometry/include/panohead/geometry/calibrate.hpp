@@ -5,7 +5,9 @@
 //
 // Conversion (docs/geometry.md): our normalised coordinate is x = η·m with m omnidir's, so
 // fx = γ1/η, fy = γ2/η, skew = s/η, k1 = k1ω/η², k2 = k2ω/η⁴, p1 = p1ω/η, p2 = p2ω/η, where η is the
-// mirror's b²/(e² + a²). ξ is a property of the mirror (2ae/(e² + a²)): the calibrated ξ checks it.
+// mirror's b²/(e² + a²). ξ is a property of the mirror (2ae/(e² + a²)); when the calibrated ξ
+// differs (γ and ξ trade off for ξ near 1), the focal is the least-squares match of the two radial
+// mappings over the mirror's valid elevations instead of γ/η.
 #include <string>
 #include <vector>
 
