@@ -12,6 +12,7 @@
 #include <functional>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -28,18 +29,28 @@ struct Stats {
   double median_ms, p99_ms, max_ms;
 };
 
-Stats measure(int reps, const std::function<void()>& f) {
-  f();  // warm-up (page faults, lazy allocation)
-  std::vector<double> t;
-  for (int i = 0; i < reps; ++i) {
-    const auto a = std::chrono::steady_clock::now();
-    f();
-    const auto b = std::chrono::steady_clock::now();
-    t.push_back(std::chrono::duration<double, std::milli>(b - a).count());
-  }
+Stats summarise(std::vector<double> t) {
   std::sort(t.begin(), t.end());
   const auto q = [&](double p) { return t[static_cast<std::size_t>(p * (t.size() - 1) + 0.5)]; };
   return {q(0.5), q(0.99), t.back()};
+}
+
+double time_ms(const std::function<void()>& f) {
+  const auto a = std::chrono::steady_clock::now();
+  f();
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count();
+}
+
+// Times `f` and its baseline `g` alternately, so both see the same machine load (shared host).
+std::pair<Stats, Stats> measure_pair(int reps, const std::function<void()>& f, const std::function<void()>& g) {
+  f();  // warm-up (page faults, lazy allocation)
+  g();
+  std::vector<double> tf, tg;
+  for (int i = 0; i < reps; ++i) {
+    tf.push_back(time_ms(f));
+    tg.push_back(time_ms(g));
+  }
+  return {summarise(tf), summarise(tg)};
 }
 
 std::string json(const Stats& s) {
@@ -73,10 +84,9 @@ int main(int argc, char** argv) {
   const double build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
   cv::Mat pano, pano_ref;
-  const Stats unwarp = measure(reps, [&] { unwarper.apply(frame, pano); });
-  const Stats baseline = measure(reps, [&] {
-    cv::remap(frame, pano_ref, unwarper.map_x(), unwarper.map_y(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
-  });
+  const auto [unwarp, baseline] = measure_pair(
+      reps, [&] { unwarper.apply(frame, pano); },
+      [&] { cv::remap(frame, pano_ref, unwarper.map_x(), unwarper.map_y(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0)); });
 
   // 1e5 pixel pairs of random visible points (0.5–6 m).
   const pg::StereoRig stereo(rig);
@@ -94,19 +104,21 @@ int main(int argc, char** argv) {
   double sink = 0.0;
   int valid = 0;
   const int tri_reps = std::max(3, reps / 5);
-  const Stats tri = measure(tri_reps, [&] {
-    valid = 0;
-    for (std::size_t i = 0; i < p1.size(); ++i) {
-      const pg::Triangulation t = stereo.triangulate(p1[i], p3[i]);
-      valid += t.valid();
-      sink += t.sigma_depth_m;
-    }
-  });
-  const Stats bp = measure(tri_reps, [&] {
-    for (std::size_t i = 0; i < p1.size(); ++i) {
-      sink += stereo.camera1().back_project(p1[i]).ray.x() + stereo.camera3().back_project(p3[i]).ray.x();
-    }
-  });
+  const auto [tri, bp] = measure_pair(
+      tri_reps,
+      [&] {
+        valid = 0;
+        for (std::size_t i = 0; i < p1.size(); ++i) {
+          const pg::Triangulation t = stereo.triangulate(p1[i], p3[i]);
+          valid += t.valid();
+          sink += t.sigma_depth_m;
+        }
+      },
+      [&] {
+        for (std::size_t i = 0; i < p1.size(); ++i) {
+          sink += stereo.camera1().back_project(p1[i]).ray.x() + stereo.camera3().back_project(p3[i]).ray.x();
+        }
+      });
 
   std::printf("{\n  \"bench\": \"geometry\",\n  \"threads\": %d,\n  \"reps\": %d,\n", threads, reps);
   std::printf("  \"unwarp\": {\"input\": \"2560x1920 BGR\", \"output\": \"%dx%d\", \"maps\": \"CV_16SC2 fixed point\", \"map_build_ms\": %.1f, \"stats\": %s},\n",
