@@ -1,5 +1,20 @@
-# Until issue #8 lands: `run` validates the config; detect/eval report that they are not built yet.
+# vision_pc perception (issue #8): sources, ego-motion-compensated motion segmentation, ROI features,
+# matching and depth through the geometry library, attention, and the run/detect/eval subcommands.
+add_library(panohead_perception
+  src/motion2d.cpp
+  src/ego_motion.cpp
+  src/panorama.cpp
+  src/segmentation.cpp
+  src/attention.cpp)
+target_include_directories(panohead_perception PUBLIC include)
+target_link_libraries(panohead_perception PUBLIC ${OpenCV_LIBS} Eigen3::Eigen Threads::Threads)
+panohead_warnings(panohead_perception)
+
 add_library(panohead_perception_commands src/commands.cpp)
 target_include_directories(panohead_perception_commands PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../src)
-target_link_libraries(panohead_perception_commands PUBLIC panohead_config)
+target_link_libraries(panohead_perception_commands PUBLIC panohead_config panohead_perception)
 panohead_warnings(panohead_perception_commands)
+
+panohead_add_gtest(perception_test
+  SOURCES tests/motion2d_test.cpp tests/segmentation_test.cpp tests/attention_test.cpp tests/ego_motion_test.cpp
+  LIBS panohead_perception)

@@ -1,0 +1,107 @@
+#pragma once
+// Motion segmentation of one omni camera under head ego-motion (SPEC §3.2), in its low-res panorama.
+//
+// Per frame t:
+//   1. predict the static world's motion t−1 → t from the head rotation (R_rel, ego_motion.hpp);
+//   2. fit the residual dominant motion + illumination on top of it (motion2d.hpp);
+//   3. carry a stack of the last N frames into frame t's coordinates and photometry with that
+//      composed motion (one remap per stored frame per step), so the stack always shows the static
+//      world as frame t sees it;
+//   4. background = per-pixel median of the stack (an object that covers a pixel in fewer than half of
+//      the stored frames is not in it: no "ghost" where the object was, unlike frame differencing);
+//   5. normalised residual n = |cur − bg| / √(σ² + (δ·|∇I|)²) (misregistration of δ px leaves ≈ δ·|∇I|),
+//      moving where n > threshold; morphology, connected components (the 360° seam is joined).
+// An object that stops fades into the background after ≈ N/2 frames: it becomes "static".
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <deque>
+#include <opencv2/core.hpp>
+#include <opencv2/video/background_segm.hpp>
+#include <vector>
+
+#include "panohead/perception/motion2d.hpp"
+#include "panohead/perception/panorama.hpp"
+
+namespace panohead::perception {
+
+struct SegmentationConfig {
+  Motion2dConfig motion{.levels = 3, .iterations = 4, .finest_iterations = 2, .tukey_c = 4.685,
+                        .min_sigma = 1.0, .wrap_x = true};
+  double threshold = 4.0;         // normalised residual threshold (robust standard deviations)
+  double misregistration_px = 0.5;  // δ above: alignment tolerance, panorama pixels
+  int history_frames = 6;         // N above: stored past frames (background median), [3, 15]
+  int min_history = 3;            // no decision before this many past frames are stored
+  int close_px = 5;               // closing kernel (merges fragments of one object), pixels, odd
+  int open_px = 3;                // opening kernel (removes specks), pixels, odd
+  int min_area_px = 30;           // smallest region kept, panorama pixels
+  int valid_erode_px = 2;         // margin kept from the mirror ring's edges, pixels
+};
+
+struct Region {
+  double azimuth_rad = 0.0;     // centroid, from the camera's viewpoint (rig axes)
+  double elevation_rad = 0.0;
+  double col = 0.0, row = 0.0;  // centroid in panorama pixels
+  double area_px = 0.0;         // panorama pixels
+  double solid_angle_sr = 0.0;
+  cv::Rect bbox;                // panorama pixels (may extend past the seam: x + width > W)
+  double motion = 0.0;          // mean normalised residual inside the region (dimensionless, ≥ 0)
+  cv::Vec3d rgb_mean{};         // 0..255, R, G, B
+  cv::Vec3d rgb_var{};          // variance per channel, (0..255)²
+};
+
+struct SegmentationStats {
+  double ego_ms = 0.0, dominant_ms = 0.0, residual_ms = 0.0, regions_ms = 0.0;
+  Motion2dResult dominant;      // the t−1 → t fit
+  bool have_prediction = false; // a joint state was available for the ego-motion prediction
+};
+
+// Connected regions of a binary panorama mask (CV_8UC1) with their features; `score` (CV_32FC1,
+// may be empty) gives each region's motion value. The 360° seam is joined.
+std::vector<Region> extract_regions(const cv::Mat& mask, const cv::Mat& score, const cv::Mat& bgr,
+                                    const PanoramaSpec& spec, int min_area_px);
+
+// Morphological clean-up with horizontal wrap (close then open).
+void clean_mask(cv::Mat& mask, int close_px, int open_px);
+
+class MotionSegmenter {
+ public:
+  MotionSegmenter(PanoramaSpec spec, cv::Mat valid, SegmentationConfig config);
+  // Feeds panorama t (CV_8UC3, BGR) with the rig orientation in the base frame at its time
+  // (R_BR = R_BH · R_HR; pass `known_pose` false when no joint state was available: then only the
+  // image-based dominant motion is compensated). Returns the regions moving at t (none until
+  // `min_history` frames were seen).
+  std::vector<Region> process(const cv::Mat& pano_bgr, const Eigen::Matrix3d& r_base_rig, bool known_pose,
+                              SegmentationStats* stats = nullptr);
+  const cv::Mat& last_mask() const { return mask_; }
+  const cv::Mat& last_score() const { return score_; }
+  void reset();
+
+ private:
+  PanoramaSpec spec_;
+  cv::Mat valid_;
+  SegmentationConfig config_;
+  std::deque<cv::Mat> stack_;  // past grey frames (CV_32FC1, NaN = unseen) in the last frame's coordinates
+  cv::Mat last_gray_;          // frame t−1 as seen (NaN outside the mirror)
+  Eigen::Matrix3d last_pose_ = Eigen::Matrix3d::Identity();
+  bool last_known_ = false;
+  AffineIllum seed_{};
+  cv::Mat mask_, score_, gradient_noise_;
+};
+
+// OpenCV MOG2 on the same panoramas, with the same clean-up and region extraction: the baseline.
+class Mog2Segmenter {
+ public:
+  Mog2Segmenter(PanoramaSpec spec, cv::Mat valid, const SegmentationConfig& config);
+  std::vector<Region> process(const cv::Mat& pano_bgr);
+  const cv::Mat& last_mask() const { return mask_; }
+
+ private:
+  PanoramaSpec spec_;
+  cv::Mat valid_, mask_;
+  SegmentationConfig config_;
+  cv::Ptr<cv::BackgroundSubtractorMOG2> mog2_;
+  int frames_ = 0;
+};
+
+}  // namespace panohead::perception

@@ -1,0 +1,335 @@
+#include "panohead/perception/segmentation.hpp"
+
+#include "wrap_ops.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <limits>
+#include <cmath>
+#include <numeric>
+#include <opencv2/imgproc.hpp>
+
+namespace panohead::perception {
+namespace {
+
+double elapsed_ms(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
+}
+
+int find_root(std::vector<int>& parent, int x) {
+  while (parent[static_cast<std::size_t>(x)] != x) {
+    parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
+    x = parent[static_cast<std::size_t>(x)];
+  }
+  return x;
+}
+
+struct Accum {
+  double n = 0, sum_cos = 0, sum_sin = 0, sum_row = 0, solid = 0, score = 0;
+  cv::Vec3d sum_bgr{}, sum_bgr2{};
+  int min_x = 1 << 30, max_x = -1, min_y = 1 << 30, max_y = -1;
+  bool seam = false;
+};
+
+}  // namespace
+
+void clean_mask(cv::Mat& mask, int close_px, int open_px) {
+  const int pad = std::max(close_px, open_px) + 1;
+  cv::Mat padded;
+  cv::copyMakeBorder(mask, padded, pad, pad, 0, 0, cv::BORDER_CONSTANT, 0);
+  cv::copyMakeBorder(padded, padded, 0, 0, pad, pad, cv::BORDER_WRAP);
+  if (close_px > 1)
+    cv::morphologyEx(padded, padded, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {close_px, close_px}));
+  if (open_px > 1)
+    cv::morphologyEx(padded, padded, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, {open_px, open_px}));
+  padded(cv::Rect(pad, pad, mask.cols, mask.rows)).copyTo(mask);
+}
+
+std::vector<Region> extract_regions(const cv::Mat& mask, const cv::Mat& score, const cv::Mat& bgr,
+                                    const PanoramaSpec& spec, int min_area_px) {
+  CV_Assert(mask.type() == CV_8UC1 && bgr.type() == CV_8UC3 && bgr.size() == mask.size());
+  cv::Mat labels;
+  const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
+  std::vector<int> parent(static_cast<std::size_t>(n));
+  std::iota(parent.begin(), parent.end(), 0);
+  const int w = mask.cols;
+  std::vector<char> on_seam(static_cast<std::size_t>(n), 0);
+  for (int i = 0; i < mask.rows; ++i) {
+    const int l = labels.at<int>(i, 0);
+    if (l == 0) continue;
+    for (int di = -1; di <= 1; ++di) {
+      const int ii = i + di;
+      if (ii < 0 || ii >= mask.rows) continue;
+      const int r = labels.at<int>(ii, w - 1);
+      if (r == 0) continue;
+      const int a = find_root(parent, l), b = find_root(parent, r);
+      if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+      on_seam[static_cast<std::size_t>(l)] = on_seam[static_cast<std::size_t>(r)] = 1;
+    }
+  }
+  std::vector<Accum> acc(static_cast<std::size_t>(n));
+  const double da = spec.azimuth_step_rad(), de = spec.elevation_step_rad();
+  for (int i = 0; i < mask.rows; ++i) {
+    const int* lp = labels.ptr<int>(i);
+    const auto* px = bgr.ptr<cv::Vec3b>(i);
+    const float* sp = score.empty() ? nullptr : score.ptr<float>(i);
+    const double e = spec.row_to_elevation(i);
+    const double cos_e = std::cos(e);
+    for (int j = 0; j < w; ++j) {
+      if (lp[j] == 0) continue;
+      const int root = find_root(parent, lp[j]);
+      Accum& a = acc[static_cast<std::size_t>(root)];
+      if (on_seam[static_cast<std::size_t>(lp[j])]) a.seam = true;
+      const double az = spec.col_to_azimuth(j);
+      a.n += 1;
+      a.sum_cos += std::cos(az);
+      a.sum_sin += std::sin(az);
+      a.sum_row += i;
+      a.solid += da * de * cos_e;
+      if (sp) a.score += sp[j];
+      const cv::Vec3d c(px[j][0], px[j][1], px[j][2]);
+      a.sum_bgr += c;
+      a.sum_bgr2 += c.mul(c);
+      // Regions across the seam get columns unwrapped to the right of it for their bounding box.
+      a.min_y = std::min(a.min_y, i);
+      a.max_y = std::max(a.max_y, i);
+    }
+  }
+  // Second pass: bounding boxes (need the seam flag of the merged region first).
+  for (int i = 0; i < mask.rows; ++i) {
+    const int* lp = labels.ptr<int>(i);
+    for (int j = 0; j < w; ++j) {
+      if (lp[j] == 0) continue;
+      Accum& a = acc[static_cast<std::size_t>(find_root(parent, lp[j]))];
+      const int x = (a.seam && j < w / 2) ? j + w : j;
+      a.min_x = std::min(a.min_x, x);
+      a.max_x = std::max(a.max_x, x);
+    }
+  }
+  std::vector<Region> out;
+  for (int l = 1; l < n; ++l) {
+    const Accum& a = acc[static_cast<std::size_t>(l)];
+    if (a.n < std::max(1, min_area_px)) continue;
+    Region r;
+    r.azimuth_rad = std::atan2(a.sum_sin, a.sum_cos);
+    r.row = a.sum_row / a.n;
+    r.col = spec.azimuth_to_col(r.azimuth_rad);
+    r.elevation_rad = spec.row_to_elevation(r.row);
+    r.area_px = a.n;
+    r.solid_angle_sr = a.solid;
+    r.bbox = cv::Rect(a.min_x, a.min_y, a.max_x - a.min_x + 1, a.max_y - a.min_y + 1);
+    r.motion = a.score / a.n;
+    const cv::Vec3d mean = a.sum_bgr / a.n;
+    const cv::Vec3d var = a.sum_bgr2 / a.n - mean.mul(mean);
+    r.rgb_mean = cv::Vec3d(mean[2], mean[1], mean[0]);
+    r.rgb_var = cv::Vec3d(std::max(0.0, var[2]), std::max(0.0, var[1]), std::max(0.0, var[0]));
+    out.push_back(r);
+  }
+  return out;
+}
+
+MotionSegmenter::MotionSegmenter(PanoramaSpec spec, cv::Mat valid, SegmentationConfig config)
+    : spec_(spec), valid_(std::move(valid)), config_(config) {
+  CV_Assert(valid_.type() == CV_8UC1 && valid_.rows == spec_.height_px && valid_.cols == spec_.width_px);
+  config_.motion.wrap_x = true;
+  config_.history_frames = std::clamp(config_.history_frames, 1, 15);
+  config_.min_history = std::clamp(config_.min_history, 1, config_.history_frames);
+}
+
+void MotionSegmenter::reset() {
+  stack_.clear();
+  last_gray_.release();
+  seed_ = {};
+}
+
+namespace {
+constexpr float kUnseen = std::numeric_limits<float>::quiet_NaN();
+
+// Sets NaN where the map's row falls outside the panorama (columns wrap, rows do not).
+void unseen_outside_rows(const cv::Mat& my, cv::Mat& img) {
+  const auto last = static_cast<float>(my.rows - 1);
+  for (int i = 0; i < my.rows; ++i) {
+    const float* yy = my.ptr<float>(i);
+    float* v = img.ptr<float>(i);
+    for (int j = 0; j < my.cols; ++j)
+      if (!(yy[j] >= 0.f && yy[j] <= last)) v[j] = kUnseen;
+  }
+}
+}  // namespace
+
+std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eigen::Matrix3d& r_base_rig, bool known_pose,
+                                             SegmentationStats* stats) {
+  CV_Assert(pano_bgr.type() == CV_8UC3 && pano_bgr.rows == spec_.height_px && pano_bgr.cols == spec_.width_px);
+  auto t0 = std::chrono::steady_clock::now();
+  cv::Mat gray8, gray;
+  cv::cvtColor(pano_bgr, gray8, cv::COLOR_BGR2GRAY);
+  gray8.convertTo(gray, CV_32F);
+  cv::Mat gx, gy;
+  wrap_sobel(gray, gx, 1, 0, true);
+  wrap_sobel(gray, gy, 0, 1, true);
+  gradient_noise_ = gx.mul(gx) + gy.mul(gy);  // |∇I|², for the misregistration term
+  cv::Mat seen_gray = gray.clone();
+  seen_gray.setTo(kUnseen, valid_ == 0);
+
+  std::vector<Region> regions;
+  if (last_gray_.empty()) {
+    mask_ = cv::Mat::zeros(gray.size(), CV_8UC1);
+    score_ = cv::Mat::zeros(gray.size(), CV_32FC1);
+    stack_.push_front(seen_gray);
+    last_gray_ = seen_gray;
+    last_pose_ = r_base_rig;
+    last_known_ = known_pose;
+    return regions;
+  }
+
+  // 1. Ego-motion prediction t−1 → t: d_prev = R_BR(prev)ᵀ · R_BR(cur) · d_cur for a static direction.
+  cv::Mat ex, ey;
+  const bool predict = known_pose && last_known_;
+  if (stats) stats->have_prediction = predict;
+  ego_warp_maps(spec_, predict ? Eigen::Matrix3d(last_pose_.transpose() * r_base_rig) : Eigen::Matrix3d::Identity(), ex, ey);
+  cv::Mat prev_filled = last_gray_.clone(), prev_valid = (last_gray_ == last_gray_);  // NaN ≠ NaN
+  prev_filled.setTo(0.f, prev_valid == 0);
+  cv::Mat warped, warped_valid;
+  cv::remap(prev_filled, warped, ex, ey, cv::INTER_LINEAR, cv::BORDER_WRAP);
+  cv::remap(prev_valid, warped_valid, ex, ey, cv::INTER_NEAREST, cv::BORDER_WRAP);
+  {
+    const auto last = static_cast<float>(ey.rows - 1);
+    for (int i = 0; i < ey.rows; ++i) {
+      const float* yy = ey.ptr<float>(i);
+      auto* v = warped_valid.ptr<std::uint8_t>(i);
+      for (int j = 0; j < ey.cols; ++j)
+        if (!(yy[j] >= 0.f && yy[j] <= last)) v[j] = 0;
+    }
+  }
+  cv::Mat joint;
+  cv::bitwise_and(valid_, warped_valid, joint);
+  if (config_.valid_erode_px > 0)
+    cv::erode(joint, joint, cv::getStructuringElement(cv::MORPH_RECT, {2 * config_.valid_erode_px + 1, 2 * config_.valid_erode_px + 1}));
+  if (stats) stats->ego_ms += elapsed_ms(t0);
+
+  // 2. Residual dominant motion and illumination on top of the prediction.
+  t0 = std::chrono::steady_clock::now();
+  Motion2dResult fit = estimate_dominant_motion(warped, gray, joint, config_.motion, seed_);
+  if (!fit.ok) {
+    // Too little texture to fit (e.g. a dark frame): compensate only the prediction rather than guess.
+    fit.model = AffineIllum{};
+    fit.sigma = config_.motion.min_sigma;
+  }
+  seed_ = fit.model;
+  if (stats) {
+    stats->dominant_ms += elapsed_ms(t0);
+    stats->dominant = fit;
+  }
+
+  // 3. Carry the stack into frame t: total map M(p) ≈ E(p) + u(p) (E is locally a near-translation, so
+  //    the composition error is (J_E − I)·u, hundredths of a pixel), then the photometric change.
+  t0 = std::chrono::steady_clock::now();
+  const double cx = (gray.cols - 1) / 2.0, cy = (gray.rows - 1) / 2.0;
+  for (int i = 0; i < ex.rows; ++i) {
+    float* mx = ex.ptr<float>(i);
+    float* my = ey.ptr<float>(i);
+    for (int j = 0; j < ex.cols; ++j) {
+      const auto f = fit.model.flow(j, i, cx, cy);
+      mx[j] += static_cast<float>(f.x);
+      my[j] += static_cast<float>(f.y);
+    }
+  }
+  const double g1 = 1.0 + fit.model.gain, off = fit.model.offset;
+  for (auto& entry : stack_) {
+    cv::Mat moved;
+    cv::remap(entry, moved, ex, ey, cv::INTER_LINEAR, cv::BORDER_WRAP);
+    unseen_outside_rows(ey, moved);
+    moved.convertTo(entry, CV_32F, g1, off);
+  }
+
+  // 4. Background median and normalised residual.
+  score_ = cv::Mat::zeros(gray.size(), CV_32FC1);
+  mask_ = cv::Mat::zeros(gray.size(), CV_8UC1);
+  if (static_cast<int>(stack_.size()) >= config_.min_history) {
+    cv::Mat residual(gray.size(), CV_32FC1, cv::Scalar(0)), usable(gray.size(), CV_8UC1, cv::Scalar(0));
+    std::vector<const float*> rows(stack_.size());
+    float vals[16];
+    const int need = std::min<int>(config_.min_history, static_cast<int>(stack_.size()));
+    for (int i = 0; i < gray.rows; ++i) {
+      for (std::size_t k = 0; k < stack_.size(); ++k) rows[k] = stack_[k].ptr<float>(i);
+      const float* c = seen_gray.ptr<float>(i);
+      float* r = residual.ptr<float>(i);
+      auto* u = usable.ptr<std::uint8_t>(i);
+      for (int j = 0; j < gray.cols; ++j) {
+        if (!(c[j] == c[j])) continue;
+        int n = 0;
+        for (std::size_t k = 0; k < rows.size(); ++k) {
+          const float v = rows[k][j];
+          if (v == v) vals[n++] = v;
+        }
+        if (n < need) continue;
+        std::nth_element(vals, vals + n / 2, vals + n);
+        float med = vals[n / 2];
+        if (n % 2 == 0) med = 0.5f * (med + *std::max_element(vals, vals + n / 2));
+        r[j] = c[j] - med;
+        u[j] = 1;
+      }
+    }
+    std::vector<float> scratch;
+    scratch.reserve(static_cast<std::size_t>(gray.total() / 4));
+    for (int i = 0; i < gray.rows; i += 2) {
+      const float* r = residual.ptr<float>(i);
+      const auto* u = usable.ptr<std::uint8_t>(i);
+      for (int j = 0; j < gray.cols; j += 2)
+        if (u[j]) scratch.push_back(std::fabs(r[j]));
+    }
+    double sigma = config_.motion.min_sigma;
+    if (scratch.size() > 16) {
+      auto mid = scratch.begin() + static_cast<std::ptrdiff_t>(scratch.size() / 2);
+      std::nth_element(scratch.begin(), mid, scratch.end());
+      sigma = std::max(sigma, 1.4826 * static_cast<double>(*mid));
+    }
+    const auto sigma2 = static_cast<float>(sigma * sigma);
+    const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
+    const auto thr = static_cast<float>(config_.threshold);
+    for (int i = 0; i < gray.rows; ++i) {
+      const float* r = residual.ptr<float>(i);
+      const float* g2 = gradient_noise_.ptr<float>(i);
+      const auto* u = usable.ptr<std::uint8_t>(i);
+      const auto* v = joint.ptr<std::uint8_t>(i);
+      float* sc = score_.ptr<float>(i);
+      auto* m = mask_.ptr<std::uint8_t>(i);
+      for (int j = 0; j < gray.cols; ++j) {
+        if (!u[j] || !v[j]) continue;
+        sc[j] = std::fabs(r[j]) / std::sqrt(sigma2 + delta2 * g2[j]);
+        m[j] = sc[j] > thr ? 255 : 0;
+      }
+    }
+  }
+  stack_.push_front(seen_gray);
+  while (static_cast<int>(stack_.size()) > config_.history_frames) stack_.pop_back();
+  last_gray_ = seen_gray;
+  last_pose_ = r_base_rig;
+  last_known_ = known_pose;
+  if (stats) stats->residual_ms += elapsed_ms(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  clean_mask(mask_, config_.close_px, config_.open_px);
+  regions = extract_regions(mask_, score_, pano_bgr, spec_, config_.min_area_px);
+  if (stats) stats->regions_ms += elapsed_ms(t0);
+  return regions;
+}
+
+Mog2Segmenter::Mog2Segmenter(PanoramaSpec spec, cv::Mat valid, const SegmentationConfig& config)
+    : spec_(spec), valid_(std::move(valid)), config_(config), mog2_(cv::createBackgroundSubtractorMOG2(500, 16.0, false)) {}
+
+std::vector<Region> Mog2Segmenter::process(const cv::Mat& pano_bgr) {
+  cv::Mat fg;
+  mog2_->apply(pano_bgr, fg);
+  ++frames_;
+  cv::bitwise_and(fg, valid_, mask_);
+  cv::threshold(mask_, mask_, 127, 255, cv::THRESH_BINARY);
+  if (frames_ < 2) {
+    mask_.setTo(0);
+    return {};
+  }
+  clean_mask(mask_, config_.close_px, config_.open_px);
+  return extract_regions(mask_, cv::Mat(), pano_bgr, spec_, config_.min_area_px);
+}
+
+}  // namespace panohead::perception

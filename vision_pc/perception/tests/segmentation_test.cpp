@@ -1,0 +1,125 @@
+#include "panohead/perception/segmentation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <numbers>
+
+#include "panohead/perception/ego_motion.hpp"
+#include "synthetic.hpp"
+
+namespace panohead::perception {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+struct World {
+  PanoramaSpec spec{.width_px = 360, .height_px = 90, .elevation_min_rad = -45 * kDeg, .elevation_max_rad = 45 * kDeg, .level = 0};
+  cv::Mat bg = testing::texture(720, 240, 11, 2.5);  // base-frame world, elevation ±60°, band-limited for a 1°/px panorama
+  cv::Mat obj = testing::texture(64, 64, 12, 1.0);
+  cv::Mat valid = cv::Mat(90, 360, CV_8UC1, cv::Scalar(255));
+  cv::Mat frame(const Eigen::Matrix3d& r, const std::vector<testing::Disk>& disks, double gain = 1, double offset = 0) const {
+    return testing::render(spec, r, bg, -60 * kDeg, 60 * kDeg, disks, obj, gain, offset);
+  }
+};
+
+Eigen::Matrix3d yaw(double a) { return head_rotation({0, a, 0, 0}); }
+Eigen::Matrix3d pitch(double a) { return head_rotation({0, 0, a, 0}); }
+
+TEST(Segmentation, StaticHeadFindsTheMoverAtItsCurrentPosition) {
+  World w;
+  MotionSegmenter seg(w.spec, w.valid, SegmentationConfig{});
+  std::vector<Region> regions;
+  for (int t = 0; t < 10; ++t) {
+    regions = seg.process(w.frame(Eigen::Matrix3d::Identity(), {{(20 + 4.0 * t) * kDeg, 5 * kDeg, 5 * kDeg}}),
+                          Eigen::Matrix3d::Identity(), true);
+    if (t < SegmentationConfig{}.min_history) {
+      EXPECT_TRUE(regions.empty()) << "decided before min_history";
+    }
+  }
+  ASSERT_EQ(regions.size(), 1u);
+  // At t = 9 the disk is at 56°: the background median holds no ghost of it at 52° or 48°.
+  EXPECT_NEAR(regions[0].azimuth_rad / kDeg, 56.0, 1.0);
+  EXPECT_NEAR(regions[0].elevation_rad / kDeg, 5.0, 1.0);
+  EXPECT_GT(regions[0].motion, SegmentationConfig{}.threshold);
+}
+
+TEST(Segmentation, HeadPitchIsCompensatedFromJointStates) {
+  World w;
+  MotionSegmenter with_pose(w.spec, w.valid, SegmentationConfig{});
+  MotionSegmenter without_pose(w.spec, w.valid, SegmentationConfig{});
+  std::size_t fp_with = 0;
+  double sigma_with = 0, sigma_without = 0;
+  for (int t = 0; t < 8; ++t) {
+    // 3°/frame pitch: not a rigid shift of the panorama (columns at ±90° azimuth roll instead), so
+    // the affine fit alone cannot register it.
+    const Eigen::Matrix3d r = pitch(3.0 * t * kDeg);
+    const cv::Mat f = w.frame(r, {});
+    SegmentationStats a, b;
+    fp_with += with_pose.process(f, r, true, &a).size();
+    without_pose.process(f, Eigen::Matrix3d::Identity(), false, &b);
+    if (t > 0) {
+      EXPECT_TRUE(a.have_prediction);
+      EXPECT_FALSE(b.have_prediction);
+      sigma_with += a.dominant.sigma;
+      sigma_without += b.dominant.sigma;
+    }
+  }
+  EXPECT_EQ(fp_with, 0u);
+  EXPECT_GT(sigma_without, 3.0 * sigma_with) << "the prediction should register what the affine fit cannot";
+}
+
+TEST(Segmentation, HeadYawWithMoverOnlyTheMover) {
+  World w;
+  MotionSegmenter seg(w.spec, w.valid, SegmentationConfig{});
+  Mog2Segmenter mog(w.spec, w.valid, SegmentationConfig{});
+  std::vector<Region> regions;
+  for (int t = 0; t < 10; ++t) {
+    const Eigen::Matrix3d r = yaw(2.0 * t * kDeg) * pitch(1.0 * t * kDeg);
+    const cv::Mat f = w.frame(r, {{(-60 - 3.0 * t) * kDeg, -10 * kDeg, 7 * kDeg}});
+    regions = seg.process(f, r, true);
+    mog.process(f);
+  }
+  ASSERT_EQ(regions.size(), 1u);
+  // Angles are in the rig frame: the disk's base azimuth −87° seen from a rig yawed 18°, pitched 9°.
+  const Eigen::Matrix3d r = yaw(18 * kDeg) * pitch(9 * kDeg);
+  const double a = -87 * kDeg, e = -10 * kDeg;
+  const Eigen::Vector3d d = r.transpose() * Eigen::Vector3d(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e));
+  EXPECT_NEAR(regions[0].azimuth_rad, std::atan2(d.y(), d.x()), 1.0 * kDeg);
+  EXPECT_NEAR(regions[0].elevation_rad, std::asin(d.z()), 1.0 * kDeg);
+  // MOG2 (static-camera background model) sees the moving background as foreground: the baseline
+  // this pipeline has to beat under ego-motion.
+  const double total = static_cast<double>(w.valid.total());
+  EXPECT_GT(cv::countNonZero(mog.last_mask()) / total, 0.3);
+  EXPECT_LT(cv::countNonZero(seg.last_mask()) / total, 0.03);
+}
+
+TEST(Segmentation, GlobalLightingChangeIsNotMotion) {
+  World w;
+  MotionSegmenter seg(w.spec, w.valid, SegmentationConfig{});
+  std::size_t regions = 0;
+  const double gains[] = {1.0, 1.0, 1.25, 1.25, 0.8};
+  const double offsets[] = {0, 0, 12, 12, -5};
+  for (int t = 0; t < 5; ++t) regions += seg.process(w.frame(Eigen::Matrix3d::Identity(), {}, gains[t], offsets[t]),
+                                                      Eigen::Matrix3d::Identity(), true).size();
+  EXPECT_EQ(regions, 0u);
+}
+
+TEST(Segmentation, RegionAcrossThe360SeamIsOneRegion) {
+  PanoramaSpec spec{.width_px = 100, .height_px = 20, .elevation_min_rad = -0.5, .elevation_max_rad = 0.5, .level = 0};
+  cv::Mat mask = cv::Mat::zeros(20, 100, CV_8UC1);
+  mask(cv::Rect(0, 5, 4, 6)).setTo(255);
+  mask(cv::Rect(96, 5, 4, 6)).setTo(255);
+  const cv::Mat bgr(20, 100, CV_8UC3, cv::Scalar(10, 20, 30));
+  const auto regions = extract_regions(mask, cv::Mat(), bgr, spec, 1);
+  ASSERT_EQ(regions.size(), 1u);
+  EXPECT_NEAR(std::fabs(regions[0].azimuth_rad), std::numbers::pi, 1e-9);
+  EXPECT_DOUBLE_EQ(regions[0].area_px, 48.0);
+  EXPECT_EQ(regions[0].bbox.width, 8);
+  EXPECT_NEAR(regions[0].rgb_mean[0], 30.0, 1e-9);  // RGB order out, BGR in
+  EXPECT_NEAR(regions[0].rgb_var[2], 0.0, 1e-9);
+}
+
+}  // namespace
+}  // namespace panohead::perception
