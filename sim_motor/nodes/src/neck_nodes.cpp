@@ -155,14 +155,6 @@ std::uint16_t NeckNodes::reported_count(int i) {
 void NeckNodes::step(std::int64_t now_ns) {
   if (!lockstep_) schedule_step_ = steps();
 
-  // E-stop line of the test bench: at once on change, then every 100 ms while active.
-  if (inj_.estop_line != line_estop_sent_) {
-    send_estop(inj_.estop_line);
-    line_estop_sent_ = inj_.estop_line;
-  } else if (inj_.estop_line && steps() % slow_every_steps_ == 0) {
-    send_estop(true);
-  }
-
   PlantInputs in;
   in.supply_sag_v = inj_.supply_sag_v;
   const double bus_v = plant_.bus_voltage_v(inj_.supply_sag_v);
@@ -207,6 +199,15 @@ void NeckNodes::step(std::int64_t now_ns) {
         slot.used = false;
         if (!inj_.node[i].silent) send_raw(i, slot.frame);
       }
+
+  // E-stop line of the test bench: at once on change, then every 100 ms while active. Sent after
+  // the feedback, so that DRIVE_FB always opens a step's frames on the bus.
+  if (inj_.estop_line != line_estop_sent_) {
+    send_estop(inj_.estop_line);
+    line_estop_sent_ = inj_.estop_line;
+  } else if (inj_.estop_line && steps() % slow_every_steps_ == 0) {
+    send_estop(true);
+  }
 
   // Slow frames: node n when step % (100 ms / period) == n (docs/can_bus_design.md).
   for (int i = 0; i < kMotorCount; ++i) {
