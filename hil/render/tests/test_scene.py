@@ -1,0 +1,144 @@
+"""Scenario loading, head-pose convention, ground truth, and the scenario library itself."""
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hil.render.renderer import StereoRenderer, azimuth_elevation_depth
+from hil.render.scene import HeadPose, ScenarioError, World, load_scenario, rig_in_base
+
+from .conftest import REPO
+
+SCEN = REPO / "hil" / "scenarios"
+LIBRARY = sorted(p for p in SCEN.glob("*.yaml") if not p.name.startswith("_"))
+
+
+def test_head_pose_convention():
+    # docs/frames.md: +yaw turns the face to +y, +pitch raises it, +roll puts the top toward -y.
+    x, z = np.array([1.0, 0, 0]), np.array([0, 0, 1.0])
+    np.testing.assert_allclose(HeadPose(math.radians(90), 0, 0).R_BH() @ x, [0, 1, 0], atol=1e-12)
+    assert (HeadPose(0, math.radians(30), 0).R_BH() @ x)[2] == pytest.approx(0.5)
+    assert (HeadPose(0, 0, math.radians(30)).R_BH() @ z)[1] == pytest.approx(-0.5)
+
+
+def test_library_is_complete_and_loads():
+    names = {p.stem for p in LIBRARY}
+    assert {"case1_nearer_mover", "case2_near_mover_far_others", "case3_two_people_taking_turns",
+            "near_static_far_mover", "lighting_change", "head_moves_static_scene",
+            "head_and_person_move"} <= names
+    for p in LIBRARY:
+        sc = load_scenario(p)
+        assert sc.fps == 6.0 and sc.frames >= 24
+
+
+@pytest.fixture(scope="module")
+def small(core, rig):
+    return StereoRenderer(rig, size=(320, 240))
+
+
+@pytest.mark.parametrize("path", LIBRARY, ids=lambda p: p.stem)
+def test_every_mover_is_seen_at_1_to_4_m(small, path):
+    """For motion segmentation (#8): each non-furniture object (id >= 20) lies 1-4 m from the rig
+    axis and is visible in both cameras during the sequence; the moving flags follow the script."""
+    sc = load_scenario(path)
+    seen = {o.id: [0, 0] for o in sc.objects if o.id >= 20}
+    moved = set()
+    for i in range(0, sc.frames, 6):
+        f = small.render_frame(sc, i)
+        for o in f.objects:
+            if o["id"] in seen:
+                assert 1.0 <= o["depth_m"] <= 4.0, (o["name"], o["depth_m"])
+                seen[o["id"]][0] += o["pixels"]["cam1"]["count"]
+                seen[o["id"]][1] += o["pixels"]["cam3"]["count"]
+                if o["moving"]:
+                    moved.add(o["name"])
+            elif o["id"] < 20:
+                assert not o["moving"]       # furniture never moves
+    assert all(c1 > 0 and c3 > 0 for c1, c3 in seen.values()), seen
+    static_world = path.stem in ("lighting_change", "head_moves_static_scene")
+    assert (not moved) if static_world else moved
+
+
+def test_ground_truth_angles_follow_the_head(small):
+    sc = load_scenario(SCEN / "head_moves_static_scene.yaml")
+    t = 1.2
+    head = sc.head(t)
+    assert abs(head.yaw_rad) > 0.3
+    world = sc.world_at(t)
+    f = small.render_frame(sc, int(round(t * sc.fps)))
+    person = next(o for o in f.objects if o["name"] == "standing_person")
+    R_BR, t_BR = rig_in_base(small.rig, f.head)
+    p_b = np.array(person["position_base_m"])
+    np.testing.assert_allclose(p_b, world.object_poses[20][1])
+    p_rig = R_BR.T @ (p_b - t_BR)
+    np.testing.assert_allclose(person["position_rig_m"], p_rig, atol=1e-12)
+    az, el, depth = azimuth_elevation_depth(small.rig, p_rig)
+    assert person["azimuth_rad"] == pytest.approx(az)
+    # With pitch and roll near zero the rig azimuth is the base azimuth minus the yaw.
+    if abs(f.head.pitch_rad) < 1e-9 and abs(f.head.roll_rad) < 1e-9:
+        assert az == pytest.approx(math.atan2(p_b[1], p_b[0]) - f.head.yaw_rad)
+
+
+def test_head_yaw_equals_counter_rotated_world(small):
+    """Turning the head by yaw must image exactly like turning the whole world by -yaw about the
+    pivot with the head at rest: checks pack_in_rig (mounting + R_BH) against a plain rotation."""
+    sc = load_scenario(SCEN / "case2_near_mover_far_others.yaml")
+    yaw = math.radians(35)
+    world = sc.world_at(1.0)
+    _, masks_a = small.render_world(world, HeadPose(yaw, 0, 0), sc.effects, 1, noise=False)
+    Rz = HeadPose(-yaw, 0, 0).R_BH()
+    rotated = World(t=world.t, materials=world.materials, ambient=world.ambient, object_poses={},
+                    prims=[dict(p, R=Rz @ p["R"], p=Rz @ p["p"]) for p in world.prims],
+                    lights=[dict(lt, pos_m=Rz @ lt["pos_m"]) for lt in world.lights])
+    _, masks_b = small.render_world(rotated, HeadPose(0, 0, 0), sc.effects, 1, noise=False)
+    for cam in masks_a:
+        assert (masks_a[cam] == masks_b[cam]).mean() > 0.999
+        assert (masks_a[cam] > 0).sum() > 500
+
+
+def test_lighting_change_changes_only_the_light(small):
+    sc = load_scenario(SCEN / "lighting_change.yaml")
+    a, b = small.render_frame(sc, 6), small.render_frame(sc, 21)   # t = 1.0 s and 3.5 s (lamp off)
+    for cam in ("omni1", "omni3"):
+        assert np.array_equal(a.masks[cam], b.masks[cam])
+        assert b.images[cam].mean() < a.images[cam].mean() - 3
+
+
+def _write(tmp_path, text):
+    p = tmp_path / "s.yaml"
+    p.write_text(text)
+    return p
+
+
+BASE = f"base: {SCEN / '_room.yaml'}\nname: t\nframes: 3\n"
+
+
+@pytest.mark.parametrize("extra, message", [
+    ("head: {type: static, yaw_deg: 100}\n", r"head yaw 100.000 deg is outside ±90"),
+    ("head: {type: keyframes, times_s: [0, 1], pitch_deg: [0, 45]}\n", r"head pitch 45.000 deg is outside ±40"),
+    ("colour: red\n", r"unknown key\(s\) colour"),
+    ("objects: [{id: 31, name: x, shape: {type: sphere, radius_m: 0.1, material: nope}, motion: {type: static, position_m: [1, 0, 0]}}]\n",
+     r"material\(s\) nope used but not defined"),
+    ("objects: [{id: 32, name: x, shape: {type: sphere, radius_m: -0.1, material: ball}, motion: {type: static, position_m: [1, 0, 0]}}]\n",
+     r"objects\[5\]\.shape\.radius_m' = -0.1 is outside"),
+    ("objects: [{id: 2, name: x, shape: {type: sphere, radius_m: 0.1, material: ball}, motion: {type: static, position_m: [1, 0, 0]}}]\n",
+     r"'objects\[5\]\.id' 2 is used twice"),
+    ("objects: [{id: 30, name: x, shape: {type: sphere, radius_m: 0.1, material: ball}, motion: {type: waypoints, times_s: [0, 0], positions_m: [[1, 0, 0], [2, 0, 0]]}}]\n",
+     r"times_s' must be strictly increasing"),
+])
+def test_bad_scenarios_name_file_and_key(tmp_path, extra, message):
+    p = _write(tmp_path, BASE + extra)
+    with pytest.raises(ScenarioError, match=message) as e:
+        load_scenario(p)
+    assert str(p) in str(e.value) or "s.yaml" in str(e.value)
+
+
+def test_head_from_csv(tmp_path):
+    csv = tmp_path / "js.csv"
+    csv.write_text("stamp_s,yaw_rad,pitch_rad,roll_rad\n0,0,0,0\n1,0.5,0.1,0\n")
+    sc = load_scenario(_write(tmp_path, BASE + f"head: {{type: csv, path: {csv}}}\n"))
+    assert sc.head(0.5).yaw_rad == pytest.approx(0.25) and sc.head(2.0).pitch_rad == pytest.approx(0.1)
+    csv.write_text("stamp_s,yaw_rad,pitch_rad,roll_rad\n0,0,0,0\n1,2.0,0,0\n")
+    with pytest.raises(ScenarioError, match="outside ±90"):
+        load_scenario(_write(tmp_path, BASE + f"head: {{type: csv, path: {csv}}}\n"))
