@@ -4,10 +4,22 @@
 add_library(panohead_neck_control
   control/src/kinematics.cpp
   control/src/pid.cpp
-  control/src/trajectory.cpp)
+  control/src/trajectory.cpp
+  control/src/limits_gaze.cpp
+  control/src/controller.cpp)
 target_include_directories(panohead_neck_control PUBLIC control/include)
 panohead_warnings(panohead_neck_control)
 
 panohead_add_gtest(neck_control_test
   SOURCES tests/kinematics_test.cpp tests/quadrature_test.cpp tests/pid_test.cpp tests/trajectory_test.cpp
   LIBS panohead_neck_control panohead_sim_quadrature)
+
+# Simulated drives on sim_motor's plant model: the closed-loop fixture of the unit tests.
+add_library(panohead_neck_sim_drives backends/src/sim_drives.cpp)
+target_include_directories(panohead_neck_sim_drives PUBLIC backends/include)
+target_link_libraries(panohead_neck_sim_drives PUBLIC panohead_neck_control panohead_sim_model)
+panohead_warnings(panohead_neck_sim_drives)
+
+panohead_add_gtest(neck_closed_loop_test
+  SOURCES tests/controller_test.cpp tests/closed_loop_test.cpp
+  LIBS panohead_neck_sim_drives)

@@ -131,7 +131,7 @@ TEST(Trajectory, RandomTargetStreamsNeverBreakLimits) {
   for (int run = 0; run < 400; ++run) {
     AxisTrajectory t;
     t.configure(l, 50.0, kDt);
-    t.reset(where(rng) * 0.5);
+    t.reset(where(rng) * 0.4);  // start inside the soft limits
     Recorder r;
     for (int seg = 0; seg < 40; ++seg) {
       if (hold_instead(rng)) {
@@ -178,10 +178,44 @@ TEST(Trajectory, HoldDeceleratesToRestAndStays) {
 TEST(Trajectory, TargetsOutsideSoftLimitsAreClamped) {
   AxisTrajectory t;
   t.configure(pitch_like(), 50.0, kDt);
-  t.reset(5.0);
-  EXPECT_DOUBLE_EQ(t.state().p_rad, pitch_like().max_rad);
+  t.reset(0.0);
   t.set_target(-100.0);
   EXPECT_DOUBLE_EQ(t.target(), pitch_like().min_rad);
+  t.set_target(100.0);
+  EXPECT_DOUBLE_EQ(t.target(), pitch_like().max_rad);
+}
+
+TEST(Trajectory, StartOutsideSoftLimitReturnsInsideNeverFurtherOut) {
+  const AxisLimits l = pitch_like();
+  AxisTrajectory t;
+  t.configure(l, 50.0, kDt);
+  t.reset(l.max_rad + 0.02);  // pushed past the soft limit while disabled
+  EXPECT_DOUBLE_EQ(t.state().p_rad, l.max_rad + 0.02);  // no set-point jump
+  EXPECT_DOUBLE_EQ(t.target(), l.max_rad);
+  Recorder r;
+  for (int i = 0; i < 3000; ++i) {
+    t.step();
+    r.record(t);
+  }
+  EXPECT_LE(r.max_p, l.max_rad + 0.02);
+  EXPECT_NEAR(t.state().p_rad, l.max_rad, 1e-9);
+  EXPECT_LE(r.max_jerk, l.max_jerk_rad_s3 + kTol);
+}
+
+TEST(Trajectory, PerMoveSpeedLimitIsObeyed) {
+  const AxisLimits l = pitch_like();
+  AxisTrajectory t;
+  t.configure(l, 50.0, kDt);
+  t.reset(-0.5);
+  t.set_target(0.5, 0.4);
+  Recorder r;
+  for (int i = 0; i < 4000; ++i) {
+    t.step();
+    r.record(t);
+  }
+  EXPECT_LE(r.max_speed, 0.4 + kTol);
+  EXPECT_GT(r.max_speed, 0.39);
+  EXPECT_NEAR(t.state().p_rad, 0.5, 1e-9);
 }
 
 }  // namespace

@@ -26,7 +26,8 @@ std::string validate(const PidGains& g, double period_s) {
   return {};
 }
 
-double pid_update(const PidGains& g, PidState& s, double setpoint_rad, double measured_rad, double ff_v, double dt_s) {
+double pid_update(const PidGains& g, PidState& s, double setpoint_rad, double setpoint_speed_rad_s, double measured_rad,
+                  double ff_v, double dt_s) {
   if (!s.primed) pid_reset(s, measured_rad);
   const double error_rad = setpoint_rad - measured_rad;
   const double raw_speed = (measured_rad - s.last_measured_rad) / dt_s;
@@ -34,7 +35,7 @@ double pid_update(const PidGains& g, PidState& s, double setpoint_rad, double me
   const double alpha = dt_s / (dt_s + 1.0 / (2.0 * 3.14159265358979323846 * g.d_cutoff_hz));
   s.speed_filtered_rad_s += alpha * (raw_speed - s.speed_filtered_rad_s);
 
-  const double unsat = g.kp_v_per_rad * error_rad + s.integral_v - g.kd_v_s_per_rad * s.speed_filtered_rad_s + ff_v;
+  const double unsat = g.kp_v_per_rad * error_rad + s.integral_v + g.kd_v_s_per_rad * (setpoint_speed_rad_s - s.speed_filtered_rad_s) + ff_v;
   const double out = std::clamp(unsat, -g.output_limit_v, g.output_limit_v);
   s.saturated = out != unsat;
   // Integrate after computing the output (the I term acts from the next cycle on). Anti-windup:

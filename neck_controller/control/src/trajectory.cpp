@@ -71,14 +71,16 @@ void AxisTrajectory::configure(const AxisLimits& l, double omega_rad_s, double d
 }
 
 void AxisTrajectory::reset(double p_rad) {
-  s_ = {std::clamp(p_rad, l_.min_rad, l_.max_rad), 0.0, 0.0};
-  target_ = s_.p_rad;
+  s_ = {p_rad, 0.0, 0.0};
+  target_ = std::clamp(p_rad, l_.min_rad, l_.max_rad);
+  speed_ = l_.max_speed_rad_s;
   jerk_ = 0.0;
   mode_ = Mode::position;
 }
 
-void AxisTrajectory::set_target(double g_rad) {
+void AxisTrajectory::set_target(double g_rad, double speed_rad_s) {
   target_ = std::clamp(g_rad, l_.min_rad, l_.max_rad);
+  speed_ = (speed_rad_s > 0.0 && speed_rad_s < l_.max_speed_rad_s) ? speed_rad_s : l_.max_speed_rad_s;
   mode_ = Mode::position;
 }
 
@@ -89,20 +91,20 @@ bool AxisTrajectory::at_rest() const { return s_.v_rad_s == 0.0 && s_.a_rad_s2 =
 // Next state for jerk j satisfies the + side velocity and position invariants.
 bool AxisTrajectory::upper_ok(double j, double p_hi) const {
   const Kin n = advance({s_.p_rad, s_.v_rad_s, s_.a_rad_s2}, j, dt_);
-  if (n.v + braking_velocity_gain(n.a, l_.max_jerk_rad_s3, dt_) > l_.max_speed_rad_s) return false;
+  if (n.v + braking_velocity_gain(n.a, l_.max_jerk_rad_s3, dt_) > speed_) return false;
   const double margin = std::max(0.0, n.v) * dt_;
   return n.p + stopping_distance_up(n.v, n.a, l_.max_accel_rad_s2, l_.max_jerk_rad_s3) + margin <= p_hi;
 }
 
 bool AxisTrajectory::lower_ok(double j, double p_lo) const {
   const Kin n = advance({s_.p_rad, s_.v_rad_s, s_.a_rad_s2}, j, dt_);
-  if (n.v - braking_velocity_gain(-n.a, l_.max_jerk_rad_s3, dt_) < -l_.max_speed_rad_s) return false;
+  if (n.v - braking_velocity_gain(-n.a, l_.max_jerk_rad_s3, dt_) < -speed_) return false;
   const double margin = std::max(0.0, -n.v) * dt_;
   return n.p - stopping_distance_up(-n.v, -n.a, l_.max_accel_rad_s2, l_.max_jerk_rad_s3) - margin >= p_lo;
 }
 
 void AxisTrajectory::step() {
-  const double V = l_.max_speed_rad_s, A = l_.max_accel_rad_s2, J = l_.max_jerk_rad_s3;
+  const double V = speed_, A = l_.max_accel_rad_s2, J = l_.max_jerk_rad_s3;
   const double p = s_.p_rad, v = s_.v_rad_s, a = s_.a_rad_s2;
 
   if (mode_ == Mode::hold && std::fabs(v) < 1e-9 && std::fabs(a) < 1e-7) {
@@ -116,8 +118,9 @@ void AxisTrajectory::step() {
   // Jerk and acceleration bounds: |j| ≤ J and |a + j dt| ≤ A (non-empty because |a| ≤ A).
   const double lo = std::max(-J, (-A - a) / dt_);
   const double hi = std::min(J, (A - a) / dt_);
-  const double p_hi = (mode_ == Mode::position && target_ >= p) ? std::min(l_.max_rad, target_) : l_.max_rad;
-  const double p_lo = (mode_ == Mode::position && target_ <= p) ? std::max(l_.min_rad, target_) : l_.min_rad;
+  // Never further out than now (a start outside the limits returns inside, never leaves further).
+  const double p_hi = std::max(p, (mode_ == Mode::position && target_ >= p) ? std::min(l_.max_rad, target_) : l_.max_rad);
+  const double p_lo = std::min(p, (mode_ == Mode::position && target_ <= p) ? std::max(l_.min_rad, target_) : l_.min_rad);
 
   double j = std::clamp(j_des, lo, hi);
   if (!(upper_ok(j, p_hi) && lower_ok(j, p_lo))) {
@@ -152,7 +155,7 @@ void AxisTrajectory::step() {
   }
   const Kin n = advance({p, v, a}, j, dt_);
   // Exact clamps are no-ops by construction except for the last rounding bit.
-  s_ = {n.p, std::clamp(n.v, -V, V), std::clamp(n.a, -A, A)};
+  s_ = {n.p, std::clamp(n.v, -l_.max_speed_rad_s, l_.max_speed_rad_s), std::clamp(n.a, -A, A)};
   jerk_ = j;
   // Snap the exponential tail onto the target once it is far below any encoder resolution, so the
   // state never decays into denormals.

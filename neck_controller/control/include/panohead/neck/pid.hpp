@@ -6,8 +6,10 @@
 //   I ← I + ki · e · dt, except while saturated in the direction it would charge (clamping); while
 //        saturated, I bleeds toward 0 by kaw · (u − u_sat) · dt (back-calculation, never past 0);
 //        always |I| ≤ integral_limit_v
-//   D  = −kd · ω_f,  ω_f ← ω_f + α (Δφ/dt − ω_f),  α = dt / (dt + 1/(2π f_c))
-//        (derivative on measurement — no kick on set-point steps — through a first-order low-pass)
+//   D  = kd · (ω_ref − ω_f),  ω_f ← ω_f + α (Δφ/dt − ω_f),  α = dt / (dt + 1/(2π f_c))
+//        (derivative on measurement through a first-order low-pass — no kick on set-point steps;
+//        ω_ref is the trajectory generator's velocity, bounded and continuous, so the damping does
+//        not drag against planned motion; pass 0 for pure derivative on measurement)
 //   u  = P + I + D + ff,   u_sat = clamp(u, ±output_limit_v)
 // ff is the caller's feed-forward (velocity Ke·N·ω_ref, gravity), in volts.
 #include <string>
@@ -38,7 +40,8 @@ struct PidState {
 };
 
 // One update; dt_s > 0. Pure: no I/O, no allocation.
-double pid_update(const PidGains& g, PidState& s, double setpoint_rad, double measured_rad, double ff_v, double dt_s);
+double pid_update(const PidGains& g, PidState& s, double setpoint_rad, double setpoint_speed_rad_s, double measured_rad,
+                  double ff_v, double dt_s);
 
 // Bumpless re-arm at the current measurement (integral and filter cleared).
 void pid_reset(PidState& s, double measured_rad);

@@ -52,10 +52,12 @@ class AxisTrajectory {
   enum class Mode : unsigned char { position, hold };
   // limits must pass validate().
   void configure(const AxisLimits& l, double omega_rad_s, double dt_s);
-  // At rest at p (clamped into the limits).
+  // At rest at p. A p outside [min_rad, max_rad] (a head pushed past its soft limit while off) is
+  // kept: the generator then never moves further out and returns inside at its limits.
   void reset(double p_rad);
-  // New position target, clamped into [min_rad, max_rad].
-  void set_target(double g_rad);
+  // New position target, clamped into [min_rad, max_rad]; speed_rad_s in (0, max] lowers the
+  // speed limit for this move (0 or out of range: the configured maximum).
+  void set_target(double g_rad, double speed_rad_s = 0.0);
   // Decelerate to rest at the jerk/accel limits' pace, then hold there.
   void hold();
   void step();
@@ -75,6 +77,7 @@ class AxisTrajectory {
   AxisState s_{};
   double target_ = 0.0;
   double jerk_ = 0.0;
+  double speed_ = 1.0;  // speed limit of the current move
   Mode mode_ = Mode::position;
 };
 
