@@ -103,3 +103,10 @@ panohead_warnings(panohead_dds_server)
 add_executable(dds_test_responder dds/tools/test_responder.cpp)
 target_link_libraries(dds_test_responder PRIVATE panohead_dds_server panohead_config)
 panohead_warnings(dds_test_responder)
+
+# Shared test vectors (protocol/vectors/*.yaml), checked here and by protocol/tests/test_vectors.py.
+panohead_add_gtest(protocol_vectors_test SOURCES vectors/tests/vectors_test.cpp
+                   LIBS panohead_can_protocol panohead_dds_types PkgConfig::YAMLCPP)
+if(TARGET protocol_vectors_test)
+  target_compile_definitions(protocol_vectors_test PRIVATE PANOHEAD_VECTORS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/vectors")
+endif()
