@@ -214,23 +214,25 @@ void BenchServer::run() {
           for (int k = 0; fits && k < n && addr + k < regs::hold::count; ++k)
             trial[addr + k] = static_cast<std::uint16_t>(query[header + 6 + 2 * k] << 8 | query[header + 7 + 2 * k]);
         }
-        Injection probe = im.injection;
-        if (fits && !injection_from_registers(trial.data(), regs::hold::count, im.nominal_v, probe).empty()) {
+        Injection next = im.injection;
+        if (!fits || !injection_from_registers(trial.data(), regs::hold::count, im.nominal_v, next).empty()) {
           modbus_reply_exception(im.ctx, query.data(), MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
           continue;
         }
+        if (trial[regs::hold::clear_all]) {
+          // Back to normal, keeping the jump serials so that no jump is replayed.
+          const Injection old = next;
+          next = Injection{};
+          for (int i = 0; i < kMotorCount; ++i) next.node[i].count_jump_serial = old.node[i].count_jump_serial;
+        }
+        // Applied before the reply: once a client has its acknowledgement, the plant sees the fault.
+        im.injection = next;
+        ex_.injection.store(next);
       }
       if (modbus_reply(im.ctx, query.data(), rc, im.map) < 0 || !write) continue;
       std::uint16_t* h = im.map->tab_registers;
-      if (h[regs::hold::clear_all]) {
-        std::fill_n(h, regs::hold::count, std::uint16_t{0});
-        const auto serials = im.injection;
-        im.injection = Injection{};
-        for (int i = 0; i < kMotorCount; ++i) im.injection.node[i].count_jump_serial = serials.node[i].count_jump_serial;
-      }
-      injection_from_registers(h, regs::hold::count, im.nominal_v, im.injection);
+      if (h[regs::hold::clear_all]) std::fill_n(h, regs::hold::count, std::uint16_t{0});
       for (int i = 0; i < kMotorCount; ++i) h[regs::hold::node_base + regs::hold::node_stride * i + regs::hold::n_count_jump] = 0;
-      ex_.injection.store(im.injection);
     }
   }
   for (int c : clients) close(c);

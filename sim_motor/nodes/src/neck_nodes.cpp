@@ -153,6 +153,11 @@ std::uint16_t NeckNodes::reported_count(int i) {
 }
 
 void NeckNodes::step(std::int64_t now_ns) {
+  integrate(now_ns);
+  send_step_frames();
+}
+
+void NeckNodes::integrate(std::int64_t now_ns) {
   if (!lockstep_) schedule_step_ = steps();
 
   PlantInputs in;
@@ -176,6 +181,13 @@ void NeckNodes::step(std::int64_t now_ns) {
   for (int i = 0; i < kMotorCount; ++i) {
     drive_[i].end_period(s.motor[i].current_a, s.motor[i].speed_rad_s, period_s);
     encoder_[i].update(s.motor[i].angle_rad);
+    last_reported_[i] = reported_count(i);
+  }
+}
+
+void NeckNodes::send_step_frames() {
+  const auto& s = plant_.state();
+  for (int i = 0; i < kMotorCount; ++i) {
     proto::DriveFeedback fb;
     fb.node = proto::drive_node(i);
     fb.counter = fb_counter_[i];
@@ -183,8 +195,7 @@ void NeckNodes::step(std::int64_t now_ns) {
     const auto contact = stop_contact(s, i);
     fb.stop_pos = contact.positive;
     fb.stop_neg = contact.negative;
-    fb.encoder_count = reported_count(i);
-    last_reported_[i] = fb.encoder_count;
+    fb.encoder_count = last_reported_[i];
     can::Frame f;
     if (proto::encode(fb, f) == proto::Result::ok) {
       fb_counter_[i] = proto::next_counter(fb_counter_[i]);

@@ -9,15 +9,12 @@ namespace panohead::sim {
 
 namespace {
 
-// Between steps: publish the truth and take the newest injection, never waiting for the lock.
-void exchange(NeckNodes& nodes, Exchange& ex, const RunStats& st) {
+Truth make_truth(const NeckNodes& nodes, const RunStats& st) {
   Truth t;
   nodes.fill_truth(t);
   t.overruns = st.overruns;
   t.max_wake_latency_us = static_cast<double>(st.max_wake_latency_ns) * 1e-3;
-  ex.truth.try_store(t);
-  Injection inj;
-  if (ex.injection.try_load(inj)) nodes.set_injection(inj);
+  return t;
 }
 
 void note_bus_problem(can::Status s, can::Bus& bus, RunStats& st, std::ostream& log, std::int64_t now_ns,
@@ -37,7 +34,7 @@ RunStats run_realtime(NeckNodes& nodes, can::Bus& bus, Exchange& ex, std::ostrea
   RunStats st;
   PeriodicClock clock(nodes.period_ns());
   std::int64_t last_log_ns = 0;
-  exchange(nodes, ex, st);
+  ex.truth.store(make_truth(nodes, st));
   clock.start();
   while (!ex.stop.load(std::memory_order_relaxed) && (max_steps < 0 || st.steps < max_steps)) {
     can::Frame f;
@@ -54,9 +51,13 @@ RunStats run_realtime(NeckNodes& nodes, can::Bus& bus, Exchange& ex, std::ostrea
       }
       nodes.on_frame(f, monotonic_ns());
     }
-    nodes.step(monotonic_ns());
+    // Real time never waits for the Modbus thread: try_lock, else keep / publish next period.
+    Injection inj;
+    if (ex.injection.try_load(inj)) nodes.set_injection(inj);
+    nodes.integrate(monotonic_ns());
     ++st.steps;
-    exchange(nodes, ex, st);
+    ex.truth.try_store(make_truth(nodes, st));
+    nodes.send_step_frames();
     st.max_wake_latency_ns = std::max(st.max_wake_latency_ns, clock.wait());
     st.overruns = clock.overruns();
   }
@@ -66,15 +67,12 @@ RunStats run_realtime(NeckNodes& nodes, can::Bus& bus, Exchange& ex, std::ostrea
 RunStats run_lockstep(NeckNodes& nodes, can::Bus& bus, Exchange& ex, std::ostream& log, std::int64_t max_steps) {
   RunStats st;
   std::int64_t last_log_ns = 0;
-  exchange(nodes, ex, st);
+  ex.truth.store(make_truth(nodes, st));
   while (!ex.stop.load(std::memory_order_relaxed) && (max_steps < 0 || st.steps < max_steps)) {
     can::Frame f;
     // The timeout only bounds how long a stop request or a test-bench write waits.
     const auto r = bus.receive(f, std::chrono::milliseconds(20));
-    if (r == can::Status::timeout) {
-      exchange(nodes, ex, st);
-      continue;
-    }
+    if (r == can::Status::timeout) continue;
     if (r != can::Status::ok) {
       note_bus_problem(r, bus, st, log, monotonic_ns(), last_log_ns);
       std::this_thread::sleep_for(std::chrono::milliseconds(10));  // a down bus returns at once
@@ -86,9 +84,14 @@ RunStats run_lockstep(NeckNodes& nodes, can::Bus& bus, Exchange& ex, std::ostrea
     }
     const std::int64_t now_ns = nodes.steps() * nodes.period_ns();
     if (nodes.on_frame(f, now_ns)) {
-      nodes.step(now_ns);
+      // Lockstep may wait for the lock (time does not run): an injection acknowledged before the
+      // SYNC was sent applies to this step, and the truth of a step is readable once its feedback
+      // is on the bus. That keeps fault-injection runs deterministic.
+      nodes.set_injection(ex.injection.load());
+      nodes.integrate(now_ns);
       ++st.steps;
-      exchange(nodes, ex, st);
+      ex.truth.store(make_truth(nodes, st));
+      nodes.send_step_frames();
     }
   }
   return st;

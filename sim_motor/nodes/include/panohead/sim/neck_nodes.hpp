@@ -39,8 +39,12 @@ class NeckNodes {
   void start();
   // Handles one received frame; returns true for a SYNC (in lockstep the caller then calls step()).
   bool on_frame(const can::Frame& f, std::int64_t now_ns);
-  // Integrates one period starting at now_ns with the last valid commands and sends the feedback.
+  // Integrates one period starting at now_ns with the last valid commands and sends the feedback:
+  // integrate() then send_step_frames() (the runner publishes the truth in between, so a test that
+  // has seen a step's feedback reads that step's truth).
   void step(std::int64_t now_ns);
+  void integrate(std::int64_t now_ns);
+  void send_step_frames();
   void set_injection(const Injection& inj) { inj_ = inj; }
   const Injection& injection() const { return inj_; }
   void fill_truth(Truth& t) const;

@@ -1,6 +1,7 @@
 #pragma once
 // The plant thread's loops. Both exchange ground truth and injected faults with the test bench
-// (Modbus thread) through Snapshot, touched only between steps.
+// (Modbus thread) through Snapshot, outside the plant step: injection read before integrating,
+// truth published after integrating and before the step's frames are sent.
 //   run_realtime: drain received frames, step, send feedback, sleep to the next absolute deadline.
 //   run_lockstep: block on the bus; every SYNC integrates exactly one period (time = step × period);
 //                 without SYNC the plant never advances.
