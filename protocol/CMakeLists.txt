@@ -110,3 +110,7 @@ panohead_add_gtest(protocol_vectors_test SOURCES vectors/tests/vectors_test.cpp
 if(TARGET protocol_vectors_test)
   target_compile_definitions(protocol_vectors_test PRIVATE PANOHEAD_VECTORS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/vectors")
 endif()
+panohead_add_gtest(dds_server_test SOURCES dds/server/tests/server_test.cpp LIBS panohead_dds_server)
+if(TARGET dds_server_test)
+  target_compile_definitions(dds_server_test PRIVATE PANOHEAD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+endif()
