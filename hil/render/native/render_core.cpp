@@ -131,9 +131,11 @@ inline float hit_quad(const Prim& p, V3 o, V3 d) {
   return (std::fabs(x) <= p.s0 && std::fabs(y) <= p.s1) ? t : kInf;
 }
 
-inline Hit intersect(const std::vector<Prim>& prims, V3 o, V3 d) {
+// Nearest hit among the candidate primitives cand[0..n_cand).
+inline Hit intersect(const std::vector<Prim>& prims, const int* cand, int n_cand, V3 o, V3 d) {
   Hit best;
-  for (int i = 0; i < static_cast<int>(prims.size()); ++i) {
+  for (int ci = 0; ci < n_cand; ++ci) {
+    const int i = cand[ci];
     const Prim& p = prims[i];
     if (p.bounded) {  // reject: the ray's line misses the bounding sphere, or it lies behind / farther
       const V3 oc = o - p.bound_c;
@@ -342,7 +344,7 @@ struct Job {
   float* dist;
 };
 
-void run_range(const Job& j, int64_t begin, int64_t end) {
+void run_range(const Job& j, int64_t begin, int64_t end, const int* cand, int n_cand) {
   const ph_post* pp = j.post;
   // Pixel column/row kept incrementally: a 64-bit division per pixel costs more than shading.
   int64_t col = pp ? begin % pp->width_px : 0, row = pp ? begin / pp->width_px : 0;
@@ -354,7 +356,7 @@ void run_range(const Job& j, int64_t begin, int64_t end) {
     if (k == PH_KIND_MIRROR) {
       o = {j.o[3 * i], j.o[3 * i + 1], j.o[3 * i + 2]};
       d = {j.d[3 * i], j.d[3 * i + 1], j.d[3 * i + 2]};
-      h = intersect(*j.prims, o, d);
+      h = intersect(*j.prims, cand, n_cand, o, d);
     }
     if (j.ids) j.ids[i] = h.prim >= 0 ? static_cast<uint16_t>((*j.prims)[h.prim].id) : 0;
     if (j.dist) j.dist[i] = h.t;
@@ -380,6 +382,68 @@ void run_range(const Job& j, int64_t begin, int64_t end) {
     j.rgb[3 * i] = to_dn(dn.x + s * nz[0]);
     j.rgb[3 * i + 1] = to_dn(dn.y + s * nz[1]);
     j.rgb[3 * i + 2] = to_dn(dn.z + s * nz[2]);
+  }
+}
+
+// Image tiles: the rays of a tile form a narrow bundle, so most primitives can be rejected once
+// per tile instead of once per ray. Conservative test: a primitive's bounding sphere (c, R) can
+// be hit only if the angle between the bundle axis and c - o_c is within the bundle's half-angle
+// plus the angle the sphere, grown by the spread of the ray origins rho, subtends from o_c.
+constexpr int kTileW = 16, kTileH = 16;
+
+void run_tile(const Job& j, int tile, std::vector<int>& cand) {
+  const ph_post* pp = j.post;
+  const int tiles_x = (pp->width_px + kTileW - 1) / kTileW;
+  const int x0 = (tile % tiles_x) * kTileW, y0 = (tile / tiles_x) * kTileH;
+  const int x1 = std::min(x0 + kTileW, static_cast<int>(pp->width_px));
+  const int y1 = std::min(y0 + kTileH, static_cast<int>(pp->height_px));
+  const std::vector<Prim>& prims = *j.prims;
+  V3 axis{0, 0, 0}, oc{0, 0, 0};
+  int n_rays = 0;
+  for (int y = y0; y < y1; ++y)
+    for (int x = x0; x < x1; ++x) {
+      const int64_t i = static_cast<int64_t>(y) * pp->width_px + x;
+      if (j.kind && j.kind[i] != PH_KIND_MIRROR) continue;
+      axis = axis + V3{j.d[3 * i], j.d[3 * i + 1], j.d[3 * i + 2]};
+      oc = oc + V3{j.o[3 * i], j.o[3 * i + 1], j.o[3 * i + 2]};
+      ++n_rays;
+    }
+  cand.clear();
+  if (n_rays > 0) {
+    const float an = std::sqrt(dot(axis, axis));
+    oc = (1.0f / static_cast<float>(n_rays)) * oc;
+    float cos_half = 1.0f, rho2 = 0.0f;
+    if (an > 1e-6f) {
+      axis = (1.0f / an) * axis;
+      for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x) {
+          const int64_t i = static_cast<int64_t>(y) * pp->width_px + x;
+          if (j.kind && j.kind[i] != PH_KIND_MIRROR) continue;
+          cos_half = std::min(cos_half, dot(axis, V3{j.d[3 * i], j.d[3 * i + 1], j.d[3 * i + 2]}));
+          const V3 r = V3{j.o[3 * i], j.o[3 * i + 1], j.o[3 * i + 2]} - oc;
+          rho2 = std::max(rho2, dot(r, r));
+        }
+    }
+    const bool narrow = an > 1e-6f && cos_half > 0.5f;   // bundles wider than 60 deg: no culling
+    const float half = narrow ? std::acos(std::min(cos_half, 1.0f)) : 0.0f;
+    const float rho = std::sqrt(rho2);
+    for (int i = 0; i < static_cast<int>(prims.size()); ++i) {
+      const Prim& p = prims[i];
+      if (p.bounded && narrow) {
+        const V3 w = p.bound_c - oc;
+        const float dist = std::sqrt(dot(w, w));
+        const float grown = std::sqrt(p.bound_r2) + rho;
+        if (dist > grown) {
+          const float ang = std::acos(std::clamp(dot(axis, w) / dist, -1.0f, 1.0f));
+          if (ang > half + std::asin(grown / dist) + 1e-3f) continue;
+        }
+      }
+      cand.push_back(i);
+    }
+  }
+  for (int y = y0; y < y1; ++y) {
+    const int64_t row = static_cast<int64_t>(y) * pp->width_px;
+    run_range(j, row + x0, row + x1, cand.data(), static_cast<int>(cand.size()));
   }
 }
 
@@ -459,13 +523,25 @@ extern "C" int32_t ph_render(const ph_scene* scene, const float* origins, const 
   }
   Job job{scene, &prims, origins, dirs, kind, n, post, rgb, ids, dist_m};
   const int nt = std::clamp(n_threads, 1, 64);
-  const int64_t block = 8192;
   std::atomic<int64_t> next{0};
   auto worker = [&]() {
+    std::vector<int> cand;
+    cand.reserve(prims.size());
+    if (post) {  // an image: tiles with per-tile culling
+      const int64_t n_tiles = static_cast<int64_t>((post->width_px + kTileW - 1) / kTileW) *
+                              ((post->height_px + kTileH - 1) / kTileH);
+      for (;;) {
+        const int64_t t = next.fetch_add(4);
+        if (t >= n_tiles) return;
+        for (int64_t k = t; k < std::min(n_tiles, t + 4); ++k) run_tile(job, static_cast<int>(k), cand);
+      }
+    }
+    for (int i = 0; i < static_cast<int>(prims.size()); ++i) cand.push_back(i);
+    const int64_t block = 8192;
     for (;;) {
       const int64_t b = next.fetch_add(block);
       if (b >= n) return;
-      run_range(job, b, std::min(n, b + block));
+      run_range(job, b, std::min(n, b + block), cand.data(), static_cast<int>(cand.size()));
     }
   };
   std::vector<std::thread> pool;

@@ -117,3 +117,18 @@ def test_core_rejects_mismatched_post(core):
     sc = native.PackedScene([], [], [], [0] * 3)
     with pytest.raises(native.RenderError, match="width\\*height"):
         native.render(sc, o, o, None, native.Post(2, 2, 0, 0, 0, 1, 1, 0, 0))
+
+
+def test_tile_culling_changes_nothing(core, rig):
+    """Images are traced in tiles with per-tile culling; the ids must equal the plain per-ray path."""
+    from hil.render.renderer import StereoRenderer
+    from hil.render.scene import load_scenario, pack_in_rig
+    from .conftest import REPO
+    sc = load_scenario(REPO / "hil" / "scenarios" / "case2_near_mover_far_others.yaml")
+    r = StereoRenderer(rig, size=(640, 480))
+    packed = pack_in_rig(sc.world_at(1.0), r.rig, sc.head(1.0))
+    for cam, t in r.tables.items():
+        _, tiled, _ = native.render(packed, t.origins, t.dirs, t.kind, r._post(cam, sc.effects, 1))
+        _, plain, _ = native.render(packed, t.origins, t.dirs, t.kind, None, want_rgb=False)
+        assert np.array_equal(tiled, plain)
+        assert len(np.unique(plain)) >= 6
