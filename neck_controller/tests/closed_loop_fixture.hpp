@@ -9,9 +9,16 @@
 namespace panohead::neck::testing {
 
 inline sim::PlantParams plant_params() { return sim::PlantParams::defaults(); }
+// Defaults with "parked" pitch/roll homing: the plant starts at zero and homing begins before
+// gravity moves it, so tests that are not about homing skip the slow hard-stop search.
+inline ControllerConfig fixture_config() {
+  ControllerConfig c = ControllerConfig::defaults();
+  c.homing.pitch_roll = PitchRollHoming::parked;
+  return c;
+}
 
 struct Loop {
-  explicit Loop(const ControllerConfig& c = ControllerConfig::defaults(), const sim::PlantParams& p = plant_params())
+  explicit Loop(const ControllerConfig& c = fixture_config(), const sim::PlantParams& p = plant_params())
       : ctl(c), drives(p) {}
   ControlOutput cycle() {
     drives.receive(in, n, 0);
@@ -35,7 +42,7 @@ struct Loop {
     c.max_velocity_rad_s = max_velocity;
     return ctl.handle(c, in.now_ns);
   }
-  // Homes (parked pitch/roll by default) and enables; returns false with the mode on failure.
+  // Homes and enables; returns false with the mode on failure.
   bool home_and_ready(int max_cycles = 5000) {
     run(5);
     if (command(Command::Kind::home).code != Result::ok) return false;

@@ -16,7 +16,7 @@ using testing::Loop;
 TEST(ClosedLoop, HomingFindsYawIndexAndReachesReady) {
   sim::PlantParams p = testing::plant_params();
   p.initial_joint_rad[kYaw] = deg_to_rad(1.7);  // parked within half a motor revolution (3°) of zero
-  Loop loop(ControllerConfig::defaults(), p);
+  Loop loop(testing::fixture_config(), p);
   ASSERT_TRUE(loop.home_and_ready()) << to_string(loop.ctl.mode());
   EXPECT_TRUE(loop.ctl.homed());
   loop.run(500);
@@ -122,6 +122,8 @@ TEST(ClosedLoop, HardStopHomingFindsPitchAndRollZero) {
   sim::PlantParams p = testing::plant_params();
   p.initial_joint_rad = {0.0, deg_to_rad(7.0), deg_to_rad(-4.0)};  // unknown to the controller
   Loop loop(c, p);
+  loop.run(1500);  // unpowered: the head falls onto its lower pitch stop
+  ASSERT_LT(loop.truth()[kPitch], deg_to_rad(-39.0));
   const bool ok = loop.home_and_ready(40000);
   const auto& t = loop.ctl.telemetry();
   ASSERT_TRUE(ok) << to_string(loop.ctl.mode()) << " " << (t.fault_count ? describe(t.faults[0]) : "") << " at cycle " << t.cycle;

@@ -37,13 +37,14 @@ void SimDrives::receive(ControlInput& in, std::uint64_t cycle, int /*timeout_us*
     d.feedback = !drop_[m];
     d.encoder_count = enc_[m].counter16();
     d.state = static_cast<std::uint8_t>(logic_[m].state());
-    // Stop contacts: pitch stops reported by drive A, roll stops by drive B (yaw has none).
+    // Stop contacts as sim_motor's nodes report them: those blocking the motor's direction
+    // (yaw: none; A = pitch + roll; B = pitch − roll).
     if (m == kMotorA) {
-      d.stop_pos = s.stop_max[sim::kJointPitch];
-      d.stop_neg = s.stop_min[sim::kJointPitch];
+      d.stop_pos = s.stop_max[sim::kJointPitch] || s.stop_max[sim::kJointRoll];
+      d.stop_neg = s.stop_min[sim::kJointPitch] || s.stop_min[sim::kJointRoll];
     } else if (m == kMotorB) {
-      d.stop_pos = s.stop_max[sim::kJointRoll];
-      d.stop_neg = s.stop_min[sim::kJointRoll];
+      d.stop_pos = s.stop_max[sim::kJointPitch] || s.stop_min[sim::kJointRoll];
+      d.stop_neg = s.stop_min[sim::kJointPitch] || s.stop_max[sim::kJointRoll];
     }
     d.bad_frames = static_cast<std::uint16_t>(corrupt_[m]);
     if (status_period_cycles > 0 && static_cast<int>(cycle % static_cast<std::uint64_t>(status_period_cycles)) == m + 1) {

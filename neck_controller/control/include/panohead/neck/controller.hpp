@@ -78,10 +78,12 @@ struct GravityModel {         // head centre of mass in the head frame (docs/fra
 };
 
 struct HomingConfig {
-  double speed_rad_s = 0.1;               // search ramp speed (joint side)
+  double speed_rad_s = 0.3;               // search ramp speed (joint side)
   double yaw_search_rad = 0.16;           // give up the index search after this travel
   std::int64_t yaw_index_count = 0;       // absolute count (mod counts_per_rev) of the index pulse
-  PitchRollHoming pitch_roll = PitchRollHoming::parked;
+  // hard_stop: an unpowered head falls onto its pitch stop under gravity, so "parked" (power-on
+  // position = zero) only suits a head held in a fixture.
+  PitchRollHoming pitch_roll = PitchRollHoming::hard_stop;
   double current_limit_a = 0.6;           // drive current limit during the hard-stop search
   double stall_speed_rad_s = 0.01;        // at the stop: speed below this ...
   int stall_cycles = 100;                 // ... for this many cycles

@@ -1,0 +1,63 @@
+#pragma once
+// The real-time control thread (SPEC §4, §7): one Controller::step per period between a receive
+// and a send on the DriveInterface; commands in and replies out through SPSC queues, telemetry out
+// through a seqlock, so the loop never locks, allocates or blocks (beyond the bus I/O).
+//   real time: clock_nanosleep(TIMER_ABSTIME) on CLOCK_MONOTONIC deadlines; a cycle that starts
+//              after its next deadline counts as an overrun and the schedule re-anchors;
+//   lockstep:  send commands(n) + SYNC(n), wait for feedback(n), compute n+1; time = n × period.
+#include <atomic>
+#include <cstdint>
+#include <string>
+
+#include "panohead/neck/app_config.hpp"
+#include "panohead/neck/controller.hpp"
+#include "panohead/neck/drive_interface.hpp"
+#include "panohead/neck/handoff.hpp"
+
+namespace panohead::neck {
+
+class GpioEstop;
+
+struct RequestMsg {
+  std::uint64_t token = 0;  // the server's correlation handle
+  Command cmd{};
+};
+struct ReplyMsg {
+  std::uint64_t token = 0;
+  CommandReply reply{};
+};
+struct LoopSnapshot {
+  Telemetry tel{};
+  std::uint64_t cycles = 0;
+  std::uint64_t overruns = 0;
+  std::int64_t max_lateness_ns = 0;
+  std::int64_t last_compute_ns = 0;
+};
+
+// Applies SCHED_FIFO at `priority` (and the CPU pin) to the calling thread and mlockall(); returns
+// a line saying what was granted and what was not (never fails: an unprivileged run goes on).
+std::string setup_realtime(int priority, int cpu);
+
+class ControlLoop {
+ public:
+  ControlLoop(Controller& ctl, DriveInterface& drives, GpioEstop* estop, const AppConfig& cfg);
+  // Runs until `stop` is set or max_cycles ran (−1: no limit); then sends outputs-off commands.
+  void run(const std::atomic<bool>& stop, std::int64_t max_cycles = -1);
+
+  SpscQueue<RequestMsg, 64> requests;
+  SpscQueue<ReplyMsg, 64> replies;
+  SeqLock<LoopSnapshot> snapshot;
+
+ private:
+  void one_cycle(std::int64_t now_ns, int timeout_us);
+  Controller& ctl_;
+  DriveInterface& drives_;
+  GpioEstop* estop_;
+  AppConfig cfg_;
+  ControlInput in_{};
+  ControlOutput out_{};
+  std::uint64_t cycle_ = 0;
+  LoopSnapshot snap_{};
+};
+
+}  // namespace panohead::neck

@@ -1,0 +1,174 @@
+// neck_controller: the real-time 3-axis neck servo server (SPEC §4, issue #5).
+// The control loop runs on a real-time thread; the main thread handles start-up commands and
+// prints status (the DDS server thread of protocol/dds plugs in here once it lands).
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <thread>
+
+#include "panohead/can/socketcan_bus.hpp"
+#include "panohead/cli.hpp"
+#include "panohead/config.hpp"
+#include "panohead/neck/app_config.hpp"
+#include "panohead/neck/can_drives.hpp"
+#include "panohead/neck/control_loop.hpp"
+#include "panohead/neck/gpio_estop.hpp"
+#include "panohead/neck/sim_drives.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop.store(true); }
+
+using namespace panohead::neck;
+
+// Sends one command through the loop's queue and waits (bounded) for its reply.
+std::optional<CommandReply> request(ControlLoop& loop, const Command& c, std::uint64_t token) {
+  if (!loop.requests.push({token, c})) return std::nullopt;
+  for (int i = 0; i < 20000 && !g_stop.load(); ++i) {
+    ReplyMsg r;
+    if (loop.replies.pop(r) && r.token == token) return r.reply;
+    std::this_thread::sleep_for(std::chrono::microseconds(500));
+  }
+  return std::nullopt;
+}
+
+bool parse_target_deg(const std::string& s, Vec3& q) {
+  std::istringstream in(s);
+  char c1 = 0, c2 = 0;
+  double y = 0, p = 0, r = 0;
+  if (!(in >> y >> c1 >> p >> c2 >> r) || c1 != ',' || c2 != ',') return false;
+  q = {deg_to_rad(y), deg_to_rad(p), deg_to_rad(r)};
+  return true;
+}
+
+void print_status(const LoopSnapshot& s) {
+  const Telemetry& t = s.tel;
+  std::printf("cycle %llu mode %s homed %d yaw %.3f pitch %.3f roll %.3f deg overruns %llu max_late %.1f us compute %.1f us\n",
+              static_cast<unsigned long long>(s.cycles), to_string(t.mode), t.homed ? 1 : 0, rad_to_deg(t.position_rad[0]),
+              rad_to_deg(t.position_rad[1]), rad_to_deg(t.position_rad[2]), static_cast<unsigned long long>(s.overruns),
+              s.max_lateness_ns / 1e3, s.last_compute_ns / 1e3);
+  for (int i = 0; i < t.fault_count; ++i) std::printf("  fault: %s\n", describe(t.faults[i]).c_str());
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  panohead::cli::Parser cli("neck_controller", "panohead neck controller: PID servo of yaw, pitch and roll over CAN; DDS server.");
+  cli.option("config", "FILE", "YAML configuration (SPEC §7)", "config/neck_controller.yaml");
+  cli.option("backend", "NAME", "drives: 'can' (SocketCAN, config can.interface) or 'sim' (in-process plant)", "can");
+  cli.option("can", "IFACE", "override can.interface");
+  cli.option("cycles", "N", "stop after N control cycles (default: run until SIGINT/SIGTERM)");
+  cli.flag("home", "home and enable at start-up");
+  cli.option("target", "Y,P,R", "after homing, move to this joint target (degrees)");
+  cli.option("status-every", "N", "print a status line every N cycles (0: only at exit)", "1000");
+  try {
+    cli.parse(argc, argv);
+    if (cli.help_requested()) {
+      cli.print_help(std::cout);
+      return 0;
+    }
+    if (cli.version_requested()) {
+      panohead::cli::print_version(std::cout, "neck_controller");
+      return 0;
+    }
+    const NeckConfig cfg = load_config_file(*cli.value("config"));
+    const std::string backend = cli.value_or("backend", "can");
+    if (backend != "can" && backend != "sim") throw panohead::cli::UsageError("--backend must be 'can' or 'sim', got '" + backend + "'");
+    const std::int64_t max_cycles = cli.is_set("cycles") ? std::stoll(*cli.value("cycles")) : -1;
+    const long status_every = std::stol(cli.value_or("status-every", "1000"));
+    Vec3 target{};
+    const bool have_target = cli.is_set("target");
+    if (have_target && !parse_target_deg(*cli.value("target"), target))
+      throw panohead::cli::UsageError("--target must be Y,P,R in degrees, got '" + *cli.value("target") + "'");
+
+    std::unique_ptr<panohead::can::SocketCanBus> bus;
+    std::unique_ptr<DriveInterface> drives;
+    AppConfig app = cfg.app;
+    if (backend == "sim") {
+      panohead::sim::PlantParams p = panohead::sim::PlantParams::defaults();
+      p.period_us = app.period_us;
+      drives = std::make_unique<SimDrives>(p);
+      app.lockstep = false;  // paced by the clock; the in-process plant steps once per exchange
+    } else {
+      const std::string iface = cli.value_or("can", app.can_interface);
+      bus = std::make_unique<panohead::can::SocketCanBus>(iface);
+      drives = std::make_unique<CanDrives>(*bus, app.lockstep, app.period_us);
+    }
+    std::unique_ptr<GpioEstop> estop;
+    if (!app.estop_gpio_chip.empty())
+      estop = std::make_unique<GpioEstop>(app.estop_gpio_chip, static_cast<unsigned>(app.estop_gpio_line), app.estop_active_low);
+
+    Controller ctl(cfg.controller);
+    ControlLoop loop(ctl, *drives, estop.get(), app);
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+
+    std::string rt_report;
+    std::thread rt([&] {
+      rt_report = setup_realtime(app.rt_priority, app.cpu);
+      loop.run(g_stop, max_cycles);
+      g_stop.store(true);
+    });
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    std::printf("neck_controller: backend %s (%s), period %d us, realtime: %s\n", std::string(drives->name()).c_str(),
+                app.lockstep ? "lockstep" : "real time", app.period_us, rt_report.c_str());
+    std::fflush(stdout);
+
+    std::uint64_t token = 1;
+    auto send = [&](Command::Kind k) {
+      Command c;
+      c.kind = k;
+      const auto r = request(loop, c, token++);
+      std::printf("request %d: %s %s\n", static_cast<int>(k), r ? to_string(r->code) : "no reply", r ? r->message.data() : "");
+      return r && r->code == Result::ok;
+    };
+    if (cli.is_set("home")) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      if (send(Command::Kind::home)) {
+        LoopSnapshot s{};
+        while (!g_stop.load() && (!loop.snapshot.read(s) || s.tel.mode == Mode::homing || s.tel.mode == Mode::disabled))
+          std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        std::printf("homing finished: mode %s\n", to_string(s.tel.mode));
+        if (have_target && s.tel.mode == Mode::ready) {
+          Command c;
+          c.kind = Command::Kind::joint_target;
+          c.joint_rad = target;
+          const auto r = request(loop, c, token++);
+          std::printf("target: %s %s\n", r ? to_string(r->code) : "no reply", r ? r->message.data() : "");
+        }
+      }
+    }
+    std::uint64_t last_print = 0;
+    LoopSnapshot s{};
+    while (!g_stop.load()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      if (status_every > 0 && loop.snapshot.read(s) && s.cycles >= last_print + static_cast<std::uint64_t>(status_every)) {
+        last_print = s.cycles;
+        print_status(s);
+      }
+    }
+    rt.join();
+    if (loop.snapshot.read(s)) print_status(s);
+    return 0;
+  } catch (const panohead::cli::UsageError& e) {
+    std::cerr << "neck_controller: " << e.what() << "\n";
+    return 2;
+  } catch (const panohead::config::ConfigError& e) {
+    std::cerr << "neck_controller: config error: " << e.what() << "\n";
+    return 2;
+  } catch (const panohead::can::OpenError& e) {
+    std::cerr << "neck_controller: CAN: " << e.what() << "\n";
+    return 3;
+  } catch (const GpioError& e) {
+    std::cerr << "neck_controller: GPIO: " << e.what() << "\n";
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << "neck_controller: " << e.what() << "\n";
+    return 1;
+  }
+}

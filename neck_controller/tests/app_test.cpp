@@ -1,0 +1,162 @@
+// Config loader (shipped default, errors naming key and line), the SPSC/seqlock hand-off, and the
+// CAN backend against sim_motor's CAN nodes on an in-process bus in lockstep (the real protocol,
+// E2E included, without vcan).
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <thread>
+
+#include "panohead/can/inprocess_bus.hpp"
+#include "panohead/config.hpp"
+#include "panohead/neck/app_config.hpp"
+#include "panohead/neck/can_drives.hpp"
+#include "panohead/neck/handoff.hpp"
+#include "panohead/sim/neck_nodes.hpp"
+
+namespace panohead::neck {
+namespace {
+
+TEST(AppConfig, ShippedDefaultLoadsAndMatchesBuiltInDefaults) {
+  const NeckConfig c = load_config_file(std::string(PANOHEAD_SOURCE_DIR) + "/config/neck_controller.yaml");
+  const ControllerConfig d = ControllerConfig::defaults();
+  EXPECT_EQ(c.app.period_us, 1000);
+  EXPECT_FALSE(c.app.lockstep);
+  EXPECT_EQ(validate(c.controller), "");
+  for (int m = 0; m < kMotors; ++m) EXPECT_DOUBLE_EQ(c.controller.pid[m].kp_v_per_rad, d.pid[m].kp_v_per_rad);
+  EXPECT_NEAR(c.controller.trajectory[kPitch].max_speed_rad_s, d.trajectory[kPitch].max_speed_rad_s, 1e-3);
+  EXPECT_NEAR(c.controller.range.soft_max(kPitch), deg_to_rad(38.0), 1e-12);
+  EXPECT_EQ(c.controller.watchdog.gaze_deadline_cycles, 500);
+  EXPECT_EQ(c.controller.watchdog.feedback_timeout_cycles, 3);
+}
+
+TEST(AppConfig, ErrorsNameTheKeyAndLine) {
+  auto error_of = [](const std::string& yaml) {
+    try {
+      load_config_text(yaml, "t.yaml");
+    } catch (const config::ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(error_of("pid:\n  a: {kp_v_per_rad: -1}\n").find("pid.a.kp_v_per_rad"), std::string::npos);
+  EXPECT_NE(error_of("pid:\n  a: {kpp: 1}\n").find("unknown key 'pid.a.kpp'"), std::string::npos);
+  const std::string nyq = error_of("control:\n  period_us: 2000\npid:\n  a: {d_cutoff_hz: 300}\n");
+  EXPECT_NE(nyq.find("Nyquist"), std::string::npos) << nyq;
+  EXPECT_NE(nyq.find("pid.A"), std::string::npos) << nyq;
+  EXPECT_NE(error_of("limits:\n  soft_margin_deg: [2, 2]\n").find("soft_margin_deg"), std::string::npos);
+  EXPECT_NE(error_of("gaze:\n  disparity_far_rad: 0.5\n").find("gaze"), std::string::npos);
+  EXPECT_NE(error_of("control:\n  clock: sometimes\n").find("control.clock"), std::string::npos);
+  EXPECT_EQ(error_of("control:\n  clock: lockstep\n"), "no error");
+}
+
+TEST(Handoff, SpscQueueIsFifoAndBounded) {
+  SpscQueue<int, 4> q;
+  for (int i = 0; i < 4; ++i) EXPECT_TRUE(q.push(i));
+  EXPECT_FALSE(q.push(99));
+  int v = -1;
+  for (int i = 0; i < 4; ++i) {
+    ASSERT_TRUE(q.pop(v));
+    EXPECT_EQ(v, i);
+  }
+  EXPECT_FALSE(q.pop(v));
+}
+
+TEST(Handoff, SpscQueueAcrossThreadsLosesNothing) {
+  SpscQueue<std::uint64_t, 64> q;
+  constexpr std::uint64_t kN = 200000;
+  std::thread producer([&] {
+    for (std::uint64_t i = 1; i <= kN;) {
+      if (q.push(i)) ++i;
+    }
+  });
+  std::uint64_t expect = 1, v = 0;
+  while (expect <= kN) {
+    if (q.pop(v)) {
+      ASSERT_EQ(v, expect);
+      ++expect;
+    }
+  }
+  producer.join();
+}
+
+struct Pair {
+  std::uint64_t a = 0, b = 0;
+  double pad[30]{};
+};
+
+TEST(Handoff, SeqLockNeverShowsATornValue) {
+  SeqLock<Pair> lock;
+  Pair p;
+  EXPECT_FALSE(lock.read(p));
+  std::atomic<bool> done{false};
+  std::thread writer([&] {
+    for (std::uint64_t i = 1; i < 200000; ++i) {
+      Pair w;
+      w.a = i;
+      w.b = ~i;
+      lock.write(w);
+    }
+    done = true;
+  });
+  std::uint64_t reads = 0;
+  while (!done) {
+    if (lock.read(p)) {
+      ASSERT_EQ(p.b, ~p.a);
+      ++reads;
+    }
+  }
+  writer.join();
+  EXPECT_GT(reads, 0u);
+}
+
+// Controller + CanDrives on one side of an in-process bus, sim_motor's NeckNodes on the other:
+// the whole lockstep exchange (DRIVE_CMD, SYNC, DRIVE_FB, DRIVE_STATUS, DRIVE_CONFIG) in process.
+TEST(CanDrives, LockstepAgainstSimMotorNodesHomesAndTracks) {
+  auto hub = can::Hub::create();
+  auto ctrl_bus = hub->connect("ctrl");
+  auto sim_bus = hub->connect("sim");
+  sim::PlantParams pp = sim::PlantParams::defaults();
+  sim::NeckNodes nodes(pp, *sim_bus, true);
+  nodes.start();
+  CanDrives drives(*ctrl_bus, true, 1000);
+  ControllerConfig cfg = ControllerConfig::defaults();
+  cfg.homing.pitch_roll = PitchRollHoming::parked;
+  Controller ctl(cfg);
+  ControlInput in;
+  ControlOutput out;
+  auto step = [&](std::uint64_t n) {
+    drives.send(out, n);
+    can::Frame f;
+    while (sim_bus->receive(f, std::chrono::microseconds(0)) == can::Status::ok) {
+      if (nodes.on_frame(f, static_cast<std::int64_t>(n) * 1'000'000)) nodes.step(static_cast<std::int64_t>(n) * 1'000'000);
+    }
+    drives.receive(in, n, 100000);
+    in.now_ns = static_cast<std::int64_t>(n) * 1'000'000;
+    out = ctl.step(in);
+  };
+  std::uint64_t n = 0;
+  for (; n < 5; ++n) step(n);
+  for (int m = 0; m < kMotors; ++m) EXPECT_TRUE(in.drive[m].feedback) << m;
+  Command c;
+  c.kind = Command::Kind::home;
+  ASSERT_EQ(ctl.handle(c, 0).code, Result::ok);
+  for (int i = 0; i < 5000 && ctl.mode() == Mode::homing; ++i) step(n++);
+  ASSERT_EQ(ctl.mode(), Mode::ready) << (ctl.telemetry().fault_count ? describe(ctl.telemetry().faults[0]) : "");
+  c.kind = Command::Kind::joint_target;
+  c.joint_rad = {deg_to_rad(20.0), deg_to_rad(10.0), deg_to_rad(-5.0)};
+  ASSERT_EQ(ctl.handle(c, 0).code, Result::ok);
+  for (int i = 0; i < 2000; ++i) step(n++);
+  const auto& t = ctl.telemetry();
+  EXPECT_EQ(ctl.mode(), Mode::tracking);
+  for (int j = 0; j < kJoints; ++j) EXPECT_NEAR(t.position_rad[j], c.joint_rad[j], 1e-4) << joint_name(j);
+  const auto& s = nodes.plant().state();
+  EXPECT_NEAR(s.joint[kPitch].angle_rad, deg_to_rad(10.0), 2e-3);
+  EXPECT_EQ(drives.stats().tx_errors, 0u);
+  for (int m = 0; m < kMotors; ++m) {
+    EXPECT_EQ(drives.stats().crc_errors[m], 0u);
+    EXPECT_EQ(drives.stats().lost[m], 0u);
+  }
+}
+
+}  // namespace
+}  // namespace panohead::neck
