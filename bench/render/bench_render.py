@@ -3,11 +3,11 @@
 
 Measures, per size, the per-frame scene render of both cameras (ray tables precomputed, as in
 use) with --threads threads, and as the baseline in the same run the same work on 1 thread.
-Also the full frame (render + ground truth + LMS scan) and PNG writing of one pair. Prints JSON.
+Also the full frame (render + ground truth + LMS scan) and the PNG encoding of one pair (images +
+id masks, zlib levels 1 and 0). Prints JSON.
 Usage: PANOHEAD_BUILD_DIR=build/release .venv/bin/python bench/render/bench_render.py [--reps N]
 """
 import argparse
-import io
 import json
 import os
 import sys
@@ -15,11 +15,11 @@ import time
 from pathlib import Path
 
 import numpy as np
-from PIL import Image
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 from hil.render.renderer import StereoRenderer  # noqa: E402
 from hil.render.scene import load_scenario  # noqa: E402
+from hil.render.spool import png_bytes  # noqa: E402
 
 SCENARIO = Path(__file__).resolve().parents[2] / "hil" / "scenarios" / "case2_near_mover_far_others.yaml"
 
@@ -62,18 +62,20 @@ def main():
         full_wall, _ = timed(lambda: r.render_frame(sc, 12), max(3, reps // 3))
         frame = r.render_frame(sc, 12)
 
-        def png():
+        def png(level):
             for cam in frame.images:
-                Image.fromarray(frame.images[cam]).save(io.BytesIO(), format="PNG", compress_level=1)
-                Image.fromarray(frame.masks[cam]).save(io.BytesIO(), format="PNG", compress_level=1)
-        png_wall, _ = timed(png, 3)
+                png_bytes(frame.images[cam], level)
+                png_bytes(frame.masks[cam], level)
+        png_wall, _ = timed(lambda: png(1), 3)
+        png0_wall, _ = timed(lambda: png(0), 3)
         s = stats_ms(wall)
         out["sizes"][f"{size[0]}x{size[1]}"] = {
             "render_pair": s, "fps_pair": 1e3 / s["median_ms"],
             "cpu_ms_per_pair_median": float(np.median(cpu) * 1e3),
             "baseline_1_thread": stats_ms(base_wall), "fps_pair_1_thread": 1e3 / float(np.median(base_wall) * 1e3),
             "frame_with_ground_truth_and_lms": stats_ms(full_wall),
-            "png_write_pair_with_masks": stats_ms(png_wall),
+            "png_encode_pair_with_masks_level1": stats_ms(png_wall),
+            "png_encode_pair_with_masks_level0": stats_ms(png0_wall),
             "ray_table_setup_s": setup_s}
     print(json.dumps(out, indent=1))
 

@@ -40,6 +40,8 @@ def main(argv=None) -> int:
     ap.add_argument("--live", action="store_true",
                     help="pace output in real time at the scenario's frame times (a live source)")
     ap.add_argument("--clean", action="store_true", help="replace a sequence already in --out")
+    ap.add_argument("--png-level", type=int, default=1,
+                    help="zlib level of the PNGs, 0..9 (default 1; 0 = fastest, for live full-size output)")
     ap.add_argument("--no-cache", action="store_true", help="do not read/write the ray-table cache")
     a = ap.parse_args(argv)
     try:
@@ -58,7 +60,8 @@ def main(argv=None) -> int:
         writer = SpoolWriter(a.out, {"scenario": sc.name, "scenario_file": str(a.scenario),
                                      "rig_file": sc.rig.path, "width_px": k.width_px,
                                      "height_px": k.height_px, "fps": sc.fps,
-                                     "frames": list(range(a.start, a.start + n))}, clean=a.clean)
+                                     "frames": list(range(a.start, a.start + n))}, clean=a.clean,
+                             png_level=a.png_level)
         print(f"hil.render: {sc.name}: {n} frames at {k.width_px}x{k.height_px} -> {a.out} "
               f"(ray tables {time.monotonic() - t0:.1f} s)", file=sys.stderr)
         wall0 = time.monotonic()

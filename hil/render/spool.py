@@ -16,10 +16,11 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import struct
+import zlib
 from pathlib import Path
 
 import numpy as np
-from PIL import Image
 
 from .renderer import CAMERAS, OUT_NAMES, Frame
 
@@ -41,18 +42,37 @@ def _atomic_write(path: Path, write) -> None:
     os.replace(tmp, path)
 
 
-def _save_png(path: Path, array: np.ndarray) -> None:
-    if array.dtype == np.uint16:
-        img = Image.fromarray(array)   # mode I;16: 16-bit grey PNG
+def png_bytes(array: np.ndarray, level: int = 1) -> bytes:
+    """Minimal PNG encoder (RGB 8-bit or grey 16-bit, filter None, zlib `level`): several times
+    faster than Pillow's at 2560x1920, whose per-row filtering dominates on noisy images."""
+    if array.dtype == np.uint16 and array.ndim == 2:
+        colour, depth, rows = 0, 16, array.astype(">u2")
+    elif array.dtype == np.uint8 and array.ndim == 3 and array.shape[2] == 3:
+        colour, depth, rows = 2, 8, array
     else:
-        img = Image.fromarray(array, "RGB")
-    # compress_level 1: the images are noisy, higher levels cost far more time than they save.
-    _atomic_write(path, lambda tmp: img.save(tmp, format="PNG", compress_level=1))
+        raise SpoolError(f"cannot write a PNG from {array.dtype} {array.shape}")
+    h, w = array.shape[:2]
+    raw = np.empty((h, rows[0].nbytes + 1), np.uint8)
+    raw[:, 0] = 0                                          # filter type None on every row
+    raw[:, 1:] = np.ascontiguousarray(rows).view(np.uint8).reshape(h, -1)
+
+    def chunk(tag: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data))
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, depth, colour, 0, 0, 0)) +
+            chunk(b"IDAT", zlib.compress(raw.data, level)) + chunk(b"IEND", b""))
+
+
+def _save_png(path: Path, array: np.ndarray, level: int) -> None:
+    data = png_bytes(array, level)
+    _atomic_write(path, lambda tmp: tmp.write_bytes(data))
 
 
 class SpoolWriter:
-    def __init__(self, out_dir: str | Path, metadata: dict, clean: bool = False):
+    def __init__(self, out_dir: str | Path, metadata: dict, clean: bool = False, png_level: int = 1):
         self.dir = Path(out_dir)
+        if not 0 <= png_level <= 9:
+            raise SpoolError(f"PNG compression level {png_level} is outside 0..9")
+        self.png_level = png_level
         if (self.dir / "times.csv").exists():
             if not clean:
                 raise SpoolError(f"{self.dir} already holds a sequence (times.csv exists); "
@@ -77,8 +97,8 @@ class SpoolWriter:
         name = frame_name(frame.index)
         for cam in CAMERAS:
             out = OUT_NAMES[cam]
-            _save_png(self.dir / out / f"{name}.png", frame.images[cam])
-            _save_png(self.dir / "masks" / out / f"{name}.png", frame.masks[cam])
+            _save_png(self.dir / out / f"{name}.png", frame.images[cam], self.png_level)
+            _save_png(self.dir / "masks" / out / f"{name}.png", frame.masks[cam], self.png_level)
         R, t = rig_in_base
         gt = {"format_version": FORMAT_VERSION, "frame": name, "index": frame.index,
               "stamp_s": frame.stamp_s, "stamp_ns": int(round(frame.stamp_s * 1e9)),

@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from hil.render.spool import read_times
+import io
+
+from hil.render.spool import SpoolError, png_bytes, read_times
 
 from .conftest import REPO
 
@@ -93,3 +95,14 @@ def test_missing_native_core_is_named(tmp_path):
     r = _cli(SCEN, "--out", tmp_path / "o", "--size", "160x120", env={"PANOHEAD_BUILD_DIR": str(tmp_path)})
     assert r.returncode == 2
     assert "renderer native core not found" in r.stderr and "panohead_render" in r.stderr
+
+
+@pytest.mark.parametrize("level", [0, 1, 6])
+def test_png_encoder_round_trips_through_pillow(level):
+    rng = np.random.default_rng(level)
+    rgb = rng.integers(0, 256, (37, 53, 3), dtype=np.uint8)
+    ids = rng.integers(0, 65536, (37, 53), dtype=np.uint16)
+    assert np.array_equal(np.array(Image.open(io.BytesIO(png_bytes(rgb, level)))), rgb)
+    assert np.array_equal(np.array(Image.open(io.BytesIO(png_bytes(ids, level)))), ids)
+    with pytest.raises(SpoolError, match="cannot write a PNG"):
+        png_bytes(rgb.astype(np.float32), level)
