@@ -64,6 +64,7 @@ int main(int argc, char** argv) {
   cli.option("can", "IFACE", "override can.interface");
   cli.option("cycles", "N", "stop after N control cycles (default: run until SIGINT/SIGTERM)");
   cli.flag("home", "home and enable at start-up");
+  cli.flag("check-config", "validate the configuration, print 'config ok' and exit");
   cli.option("target", "Y,P,R", "after homing, move to this joint target (degrees)");
   cli.option("status-every", "N", "print a status line every N cycles (0: only at exit)", "1000");
   try {
@@ -77,6 +78,11 @@ int main(int argc, char** argv) {
       return 0;
     }
     const NeckConfig cfg = load_config_file(*cli.value("config"));
+    if (cli.is_set("check-config")) {
+      std::cout << "neck_controller: " << *cli.value("config") << ": config ok (period " << cfg.app.period_us << " us, "
+                << (cfg.app.lockstep ? "lockstep" : "real time") << ", CAN " << cfg.app.can_interface << ")\n";
+      return 0;
+    }
     const std::string backend = cli.value_or("backend", "can");
     if (backend != "can" && backend != "sim") throw panohead::cli::UsageError("--backend must be 'can' or 'sim', got '" + backend + "'");
     const std::int64_t max_cycles = cli.is_set("cycles") ? std::stoll(*cli.value("cycles")) : -1;
