@@ -142,3 +142,18 @@ def test_head_from_csv(tmp_path):
     csv.write_text("stamp_s,yaw_rad,pitch_rad,roll_rad\n0,0,0,0\n1,2.0,0,0\n")
     with pytest.raises(ScenarioError, match="outside ±90"):
         load_scenario(_write(tmp_path, BASE + f"head: {{type: csv, path: {csv}}}\n"))
+
+
+def test_motion_blur_smears_only_movers(small):
+    import dataclasses
+    sc = load_scenario(SCEN / "case1_nearer_mover.yaml")
+    sharp = small.render_frame(sc, 17)
+    sc.effects = dataclasses.replace(sc.effects, motion_blur_samples=4, shutter_s=0.1)
+    blurred = small.render_frame(sc, 17)
+    for cam in ("omni1", "omni3"):
+        assert np.array_equal(sharp.masks[cam], blurred.masks[cam])     # masks at mid-exposure
+        diff = np.abs(sharp.images[cam].astype(int) - blurred.images[cam].astype(int)).max(axis=2)
+        ball = sharp.masks[cam] == 21                                   # 3.7 m/s: ~0.37 m smear
+        static = sharp.masks[cam] == 0                                   # room: only noise differs
+        assert diff[ball].mean() > 10
+        assert np.median(diff[static]) <= 4
