@@ -101,6 +101,14 @@ class _Node:
             raise ScenarioError(f"{self.path}: unknown key(s) {', '.join(self.name(k) for k in unknown)}")
 
 
+def _entries(node: _Node, k: str) -> list[_Node]:
+    """The mappings of the optional list node[k], each as a _Node named like 'objects[3]'."""
+    v = node.raw(k, [])
+    if not isinstance(v, list):
+        raise ScenarioError(f"{node.path}: '{node.name(k)}' must be a list")
+    return [_Node(node.path, f"{node.name(k)}[{i}]", e) for i, e in enumerate(v)]
+
+
 def _times(node: _Node, k="times_s"):
     v = node.raw(k)
     if not isinstance(v, list) or not v or not all(isinstance(x, (int, float)) for x in v):
@@ -508,11 +516,7 @@ def load_scenario(path: str | Path, rig: Rig | None = None) -> Scenario:
         room_mats[i] = rm.str(k)
     rm.finish()
     windows = []
-    wl = rn.raw("windows", [])
-    if not isinstance(wl, list):
-        raise ScenarioError(f"{path}: 'room.windows' must be a list")
-    for i, w in enumerate(wl):
-        wn = _Node(str(path), f"room.windows[{i}]", w)
+    for wn in _entries(rn, "windows"):
         windows.append({"wall": wn.str("wall", {"x_neg", "x_pos", "y_neg", "y_pos"}),
                         "center_m": wn.vec("center_m", 2, -50, 50), "size_m": wn.vec("size_m", 2, 0.01, 50),
                         "material": wn.str("material")})
@@ -520,11 +524,7 @@ def load_scenario(path: str | Path, rig: Rig | None = None) -> Scenario:
     rn.finish()
 
     lights = []
-    ll = top.raw("lights", [])
-    if not isinstance(ll, list):
-        raise ScenarioError(f"{path}: 'lights' must be a list")
-    for i, light in enumerate(ll):
-        n = _Node(str(path), f"lights[{i}]", light)
+    for n in _entries(top, "lights"):
         inten = n.raw("intensity")
         if isinstance(inten, (int, float)):
             inten = [inten] * 3
@@ -537,14 +537,10 @@ def load_scenario(path: str | Path, rig: Rig | None = None) -> Scenario:
     an.finish()
 
     objects, ids = [], set()
-    ol = top.raw("objects", [])
-    if not isinstance(ol, list):
-        raise ScenarioError(f"{path}: 'objects' must be a list")
-    for i, o in enumerate(ol):
-        n = _Node(str(path), f"objects[{i}]", o)
+    for n in _entries(top, "objects"):
         oid = n.int("id", 1, 65535)
         if oid in ids:
-            raise ScenarioError(f"{path}: 'objects[{i}].id' {oid} is used twice")
+            raise ScenarioError(f"{path}: '{n.name('id')}' {oid} is used twice")
         ids.add(oid)
         objects.append(SceneObject(id=oid, name=n.str("name"), parts=_shape(n.node("shape")),
                                    motion=_motion(n.node("motion"))))
