@@ -37,8 +37,13 @@ target_include_directories(panohead_neck_app PUBLIC app/include)
 target_link_libraries(panohead_neck_app PUBLIC panohead_neck_backends panohead_neck_sim_drives PRIVATE panohead_config Threads::Threads)
 panohead_warnings(panohead_neck_app)
 
+# The DDS side (non-RT): RequestHandler over the loop's hand-off.
+add_library(panohead_neck_dds app/src/dds_handler.cpp)
+target_link_libraries(panohead_neck_dds PUBLIC panohead_neck_app panohead_dds_server)
+panohead_warnings(panohead_neck_dds)
+
 add_executable(neck_controller app/src/main.cpp)
-target_link_libraries(neck_controller PRIVATE panohead_neck_app panohead_config)
+target_link_libraries(neck_controller PRIVATE panohead_neck_dds panohead_config)
 panohead_warnings(neck_controller)
 
 panohead_add_gtest(neck_app_test SOURCES tests/app_test.cpp LIBS panohead_neck_app panohead_config panohead_sim_nodes)

@@ -35,16 +35,29 @@ TEST(ControllerConfig, DefaultsValidateAndBadValuesAreNamed) {
   EXPECT_NE(validate(c).find("watchdog"), std::string::npos);
 }
 
-TEST(StateMachine, StartsDisabledAndNeedsHomingBeforeEnable) {
+TEST(StateMachine, StartsDisabledUnhomedEnableHoldsAndRefusesTargets) {
   Loop loop;
   loop.run(5);
   EXPECT_EQ(loop.ctl.mode(), Mode::disabled);
   EXPECT_TRUE(outputs_off(loop.last));
-  const auto r = loop.command(K::enable);
-  EXPECT_EQ(r.code, Result::rejected_state);
-  EXPECT_NE(std::string(r.message.data()).find("not homed"), std::string::npos);
   EXPECT_EQ(loop.joint({0.1, 0.0, 0.0}).code, Result::rejected_state);
-  EXPECT_EQ(loop.ctl.mode(), Mode::disabled);
+  // Protocol order ENABLE then HOME: an unhomed READY holds where it is and refuses targets.
+  const auto r = loop.command(K::enable);
+  EXPECT_EQ(r.code, Result::ok);
+  EXPECT_NE(std::string(r.message.data()).find("not homed"), std::string::npos);
+  EXPECT_EQ(loop.ctl.mode(), Mode::ready);
+  EXPECT_FALSE(loop.ctl.homed());
+  const auto t = loop.joint({0.1, 0.0, 0.0});
+  EXPECT_EQ(t.code, Result::rejected_state);
+  EXPECT_NE(std::string(t.message.data()).find("not homed"), std::string::npos);
+  EXPECT_EQ(loop.ctl.mode(), Mode::ready);
+  loop.run(200);
+  EXPECT_EQ(loop.ctl.mode(), Mode::ready);  // holding causes no fault
+  EXPECT_EQ(loop.command(K::home).code, Result::ok);
+  for (int i = 0; i < 5000 && loop.ctl.mode() == Mode::homing; ++i) loop.cycle();
+  EXPECT_EQ(loop.ctl.mode(), Mode::ready);
+  EXPECT_TRUE(loop.ctl.homed());
+  EXPECT_EQ(loop.joint({0.1, 0.0, 0.0}).code, Result::ok);
 }
 
 TEST(StateMachine, FullCycleDisabledHomingReadyTrackingReadyDisabled) {
@@ -169,6 +182,23 @@ TEST(Watchdog, GazeStreamDeadlineDeceleratesToHold) {
   EXPECT_FALSE(outputs_off(loop.last));                      // hold: outputs stay on
 }
 
+TEST(Watchdog, ServerSignalledStreamDeadlineHoldsOnlyAStream) {
+  Loop loop;
+  ASSERT_TRUE(loop.home_and_ready());
+  ASSERT_EQ(loop.joint({0.4, 0.0, 0.0}).code, Result::ok);  // a one-shot target is not a stream
+  EXPECT_EQ(loop.command(K::stream_deadline).code, Result::ok);
+  EXPECT_EQ(loop.ctl.mode(), Mode::tracking);
+  Command c;
+  c.kind = K::stream_gaze;
+  c.azimuth_rad = 1.0;
+  ASSERT_EQ(loop.ctl.handle(c, 0).code, Result::ok);
+  loop.run(10);
+  EXPECT_EQ(loop.command(K::stream_deadline).code, Result::ok);
+  EXPECT_EQ(loop.ctl.mode(), Mode::ready);
+  loop.cycle();
+  EXPECT_EQ(loop.ctl.telemetry().hold, HoldReason::gaze_deadline);
+}
+
 TEST(Watchdog, StreamSamplesKeepTrackingAndNoTargetHolds) {
   Loop loop;
   ASSERT_TRUE(loop.home_and_ready());
@@ -221,7 +251,8 @@ TEST(Watchdog, FeedbackTimeoutFaultsInThreeCyclesOutputsOff) {
   loop.cycle();
   EXPECT_EQ(loop.command(K::reset_fault).code, Result::ok);
   EXPECT_EQ(loop.ctl.mode(), Mode::disabled);
-  EXPECT_EQ(loop.command(K::enable).code, Result::rejected_state);  // position lost: home again
+  EXPECT_EQ(loop.command(K::enable).code, Result::ok);  // position lost: holds, but ...
+  EXPECT_EQ(loop.joint({0.1, 0.0, 0.0}).code, Result::rejected_state);  // ... home again before targets
 }
 
 TEST(Watchdog, CorruptFramesBeyondBudgetFault) {

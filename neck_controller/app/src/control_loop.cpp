@@ -65,10 +65,20 @@ void ControlLoop::one_cycle(std::int64_t now_ns, int timeout_us) {
   drives_.receive(in_, cycle_, timeout_us);
   in_.now_ns = now_ns;
   if (estop_ && estop_->active()) in_.estop = true;
+  ConfigMsg cfg;
+  while (configs.pop(cfg)) {
+    ctl_.apply_config(cfg.config);
+    ReplyMsg rep;
+    rep.token = cfg.token;
+    rep.cycle = cycle_;
+    rep.reply.mode = ctl_.mode();
+    (void)replies.push(rep);
+  }
   RequestMsg req;
   while (requests.pop(req)) {
     ReplyMsg rep;
     rep.token = req.token;
+    rep.cycle = cycle_;
     rep.reply = ctl_.handle(req.cmd, now_ns);
     // A full reply queue means the server thread is stuck: the request was still applied.
     (void)replies.push(rep);

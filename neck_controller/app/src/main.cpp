@@ -1,11 +1,10 @@
-// neck_controller: the real-time 3-axis neck servo server (SPEC §4, issue #5).
-// The control loop runs on a real-time thread; the main thread handles start-up commands and
-// prints status (the DDS server thread of protocol/dds plugs in here once it lands).
+// neck_controller: the real-time 3-axis neck servo server (SPEC §4, §5, issue #5).
+// Threads: the control loop (real-time), the DDS server (protocol/dds, non-RT, NeckDdsHandler over
+// the lock-free hand-off) and main (start-up commands, status lines, shutdown).
 #include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <memory>
-#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -15,6 +14,7 @@
 #include "panohead/neck/app_config.hpp"
 #include "panohead/neck/can_drives.hpp"
 #include "panohead/neck/control_loop.hpp"
+#include "panohead/neck/dds_handler.hpp"
 #include "panohead/neck/gpio_estop.hpp"
 #include "panohead/neck/sim_drives.hpp"
 
@@ -24,17 +24,6 @@ std::atomic<bool> g_stop{false};
 void on_signal(int) { g_stop.store(true); }
 
 using namespace panohead::neck;
-
-// Sends one command through the loop's queue and waits (bounded) for its reply.
-std::optional<CommandReply> request(ControlLoop& loop, const Command& c, std::uint64_t token) {
-  if (!loop.requests.push({token, c})) return std::nullopt;
-  for (int i = 0; i < 20000 && !g_stop.load(); ++i) {
-    ReplyMsg r;
-    if (loop.replies.pop(r) && r.token == token) return r.reply;
-    std::this_thread::sleep_for(std::chrono::microseconds(500));
-  }
-  return std::nullopt;
-}
 
 bool parse_target_deg(const std::string& s, Vec3& q) {
   std::istringstream in(s);
@@ -62,6 +51,11 @@ int main(int argc, char** argv) {
   cli.option("config", "FILE", "YAML configuration (SPEC §7)", "config/neck_controller.yaml");
   cli.option("backend", "NAME", "drives: 'can' (SocketCAN, config can.interface) or 'sim' (in-process plant)", "can");
   cli.option("can", "IFACE", "override can.interface");
+  cli.option("clock", "MODE", "override control.clock: realtime | lockstep");
+  cli.option("dds-domain", "N", "override dds.domain_id (0..232)");
+  cli.flag("no-dds", "do not start the DDS server (start-up commands only)");
+  cli.option("estop-chip", "CHIP", "override gpio.estop_chip (libgpiod chip name, path or label)");
+  cli.option("estop-line", "N", "override gpio.estop_line");
   cli.option("cycles", "N", "stop after N control cycles (default: run until SIGINT/SIGTERM)");
   cli.flag("home", "home and enable at start-up");
   cli.flag("check-config", "validate the configuration, print 'config ok' and exit");
@@ -77,7 +71,29 @@ int main(int argc, char** argv) {
       panohead::cli::print_version(std::cout, "neck_controller");
       return 0;
     }
-    const NeckConfig cfg = load_config_file(*cli.value("config"));
+    NeckConfig cfg = load_config_file(*cli.value("config"));
+    auto int_option = [&](const char* name, long lo, long hi) {
+      const std::string v = *cli.value(name);
+      std::size_t used = 0;
+      long n = 0;
+      try {
+        n = std::stol(v, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (v.empty() || used != v.size() || n < lo || n > hi)
+        throw panohead::cli::UsageError("--" + std::string(name) + " '" + v + "': expected an integer in [" + std::to_string(lo) + ", " +
+                                        std::to_string(hi) + "]");
+      return n;
+    };
+    if (cli.is_set("clock")) {
+      const std::string m = *cli.value("clock");
+      if (m != "realtime" && m != "lockstep") throw panohead::cli::UsageError("--clock must be 'realtime' or 'lockstep', got '" + m + "'");
+      cfg.app.lockstep = m == "lockstep";
+    }
+    if (cli.is_set("dds-domain")) cfg.app.dds_domain_id = static_cast<int>(int_option("dds-domain", 0, 232));
+    if (cli.is_set("estop-chip")) cfg.app.estop_gpio_chip = *cli.value("estop-chip");
+    if (cli.is_set("estop-line")) cfg.app.estop_gpio_line = static_cast<int>(int_option("estop-line", 0, 1023));
     if (cli.is_set("check-config")) {
       std::cout << "neck_controller: " << *cli.value("config") << ": config ok (period " << cfg.app.period_us << " us, "
                 << (cfg.app.lockstep ? "lockstep" : "real time") << ", CAN " << cfg.app.can_interface << ")\n";
@@ -85,8 +101,8 @@ int main(int argc, char** argv) {
     }
     const std::string backend = cli.value_or("backend", "can");
     if (backend != "can" && backend != "sim") throw panohead::cli::UsageError("--backend must be 'can' or 'sim', got '" + backend + "'");
-    const std::int64_t max_cycles = cli.is_set("cycles") ? std::stoll(*cli.value("cycles")) : -1;
-    const long status_every = std::stol(cli.value_or("status-every", "1000"));
+    const std::int64_t max_cycles = cli.is_set("cycles") ? int_option("cycles", 0, 1L << 40) : -1;
+    const long status_every = int_option("status-every", 0, 1L << 30);
     Vec3 target{};
     const bool have_target = cli.is_set("target");
     if (have_target && !parse_target_deg(*cli.value("target"), target))
@@ -111,30 +127,65 @@ int main(int argc, char** argv) {
 
     Controller ctl(cfg.controller);
     ControlLoop loop(ctl, *drives, estop.get(), app);
+    // A lockstep loop may wait lockstep_timeout_ms for one step: give requests room for a few.
+    const int reply_timeout_ms = app.lockstep ? 3 * app.lockstep_timeout_ms + 500 : 1000;
+    NeckDdsHandler handler(loop, cfg.controller, reply_timeout_ms);
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
 
     std::string rt_report;
+    std::atomic<bool> rt_started{false};
     std::thread rt([&] {
       rt_report = setup_realtime(app.rt_priority, app.cpu);
+      rt_started.store(true);
       loop.run(g_stop, max_cycles);
       g_stop.store(true);
     });
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    while (!rt_started.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
     std::printf("neck_controller: backend %s (%s), period %d us, realtime: %s\n", std::string(drives->name()).c_str(),
                 app.lockstep ? "lockstep" : "real time", app.period_us, rt_report.c_str());
+
+    // The DDS server: its own thread; a DDS failure stops the process (outputs off via the loop).
+    std::unique_ptr<panohead::dds::Server> server;
+    std::thread spinner;
+    std::string dds_failure;
+    if (!cli.is_set("no-dds")) {
+      panohead::dds::ServerConfig sc;
+      sc.domain_id = static_cast<std::uint32_t>(app.dds_domain_id);
+      sc.joint_state_period_ns = 1'000'000'000LL / app.joint_state_rate_hz;
+      sc.software_version = "neck_controller";
+      try {
+        server = std::make_unique<panohead::dds::Server>(sc, handler);
+      } catch (const std::exception& e) {
+        g_stop.store(true);
+        rt.join();
+        std::cerr << "neck_controller: DDS: " << e.what() << "\n";
+        return 3;
+      }
+      spinner = std::thread([&] {
+        try {
+          server->spin();
+        } catch (const std::exception& e) {
+          dds_failure = e.what();
+          g_stop.store(true);
+        }
+      });
+      std::printf("neck_controller: DDS server on domain %d (joint state %d Hz)\n", app.dds_domain_id, app.joint_state_rate_hz);
+    }
+    std::printf("neck_controller: ready\n");
     std::fflush(stdout);
 
-    std::uint64_t token = 1;
     auto send = [&](Command::Kind k) {
       Command c;
       c.kind = k;
-      const auto r = request(loop, c, token++);
-      std::printf("request %d: %s %s\n", static_cast<int>(k), r ? to_string(r->code) : "no reply", r ? r->message.data() : "");
-      return r && r->code == Result::ok;
+      const CommandReply r = handler.submit(c);
+      std::printf("request %d: %s %s\n", static_cast<int>(k), to_string(r.code), r.message.data());
+      return r.code == Result::ok;
     };
     if (cli.is_set("home")) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      // The drives must have reported for a few cycles before the controller accepts HOME.
+      LoopSnapshot first{};
+      while (!g_stop.load() && (!loop.snapshot.read(first) || first.cycles < 20)) std::this_thread::sleep_for(std::chrono::milliseconds(1));
       if (send(Command::Kind::home)) {
         LoopSnapshot s{};
         while (!g_stop.load() && (!loop.snapshot.read(s) || s.tel.mode == Mode::homing || s.tel.mode == Mode::disabled))
@@ -144,8 +195,8 @@ int main(int argc, char** argv) {
           Command c;
           c.kind = Command::Kind::joint_target;
           c.joint_rad = target;
-          const auto r = request(loop, c, token++);
-          std::printf("target: %s %s\n", r ? to_string(r->code) : "no reply", r ? r->message.data() : "");
+          const CommandReply r = handler.submit(c);
+          std::printf("target: %s %s\n", to_string(r.code), r.message.data());
         }
       }
     }
@@ -158,8 +209,16 @@ int main(int argc, char** argv) {
         print_status(s);
       }
     }
+    if (server) {
+      server->stop();
+      spinner.join();
+    }
     rt.join();
     if (loop.snapshot.read(s)) print_status(s);
+    if (!dds_failure.empty()) {
+      std::cerr << "neck_controller: DDS: " << dds_failure << "\n";
+      return 3;
+    }
     return 0;
   } catch (const panohead::cli::UsageError& e) {
     std::cerr << "neck_controller: " << e.what() << "\n";

@@ -187,12 +187,23 @@ Controller::Controller(const ControllerConfig& c) : cfg_(c), kin_(c.gears) {
 }
 
 void Controller::apply_config(const ControllerConfig& c) {
+  const bool first = !configured_;
+  const ControllerConfig old = cfg_;
   cfg_ = c;
+  configured_ = true;
   kin_ = Kinematics(c.gears);
   for (int j = 0; j < kJoints; ++j) {
     AxisLimits l = c.trajectory[j];
     l.min_rad = c.range.soft_min(j);
     l.max_rad = c.range.soft_max(j);
+    // Re-planning stops the set-point where it is: only when the limits of this joint changed
+    // (a gain or gaze-mapping change must not disturb a motion).
+    const AxisLimits& o = old.trajectory[j];
+    const bool same = !first && o.max_speed_rad_s == l.max_speed_rad_s && o.max_accel_rad_s2 == l.max_accel_rad_s2 &&
+                      o.max_jerk_rad_s3 == l.max_jerk_rad_s3 && old.range.soft_min(j) == l.min_rad &&
+                      old.range.soft_max(j) == l.max_rad && old.trajectory_omega_rad_s == c.trajectory_omega_rad_s &&
+                      old.period_s == c.period_s;
+    if (same) continue;
     const AxisState keep = traj_[j].state();
     const double target = traj_[j].target();
     traj_[j].configure(l, c.trajectory_omega_rad_s, c.period_s);
@@ -267,13 +278,12 @@ CommandReply Controller::handle(const Command& cmd, std::int64_t now_ns) {
         put(r, Result::ok, mode_, "already enabled");
       } else if (mode_ != Mode::disabled) {
         put(r, Result::rejected_state, mode_, "enable needs DISABLED (mode %s)", to_string(mode_));
-      } else if (!homed()) {
-        put(r, Result::rejected_state, mode_, "not homed: send home first");
       } else if (fault_cause_present() || cycle_ == 0) {
         put(r, Result::rejected_state, mode_, "drives not all reporting (feedback missing or errors)");
       } else {
+        // Unhomed READY only holds where the head is (protocol: ENABLE then HOME); targets wait for homing.
         enter(Mode::ready);
-        put(r, Result::ok, mode_, "enabled");
+        put(r, Result::ok, mode_, homed() ? "enabled" : "enabled, holding; not homed: send home");
       }
       break;
     case K::disable:
@@ -358,6 +368,11 @@ CommandReply Controller::handle(const Command& cmd, std::int64_t now_ns) {
         put(r, Result::rejected_state, mode_, "targets need READY or TRACKING (mode %s)", to_string(mode_));
         break;
       }
+      if (!homed()) {
+        if (cmd.kind == K::stream_gaze) ++tel_.rejected_stream_samples;
+        put(r, Result::rejected_state, mode_, "not homed: send home first");
+        break;
+      }
       set_joint_targets(q, cmd.kind == K::joint_target ? cmd.max_velocity_rad_s : 0.0);
       mode_ = Mode::tracking;
       streaming_ = cmd.kind == K::stream_gaze;
@@ -369,6 +384,10 @@ CommandReply Controller::handle(const Command& cmd, std::int64_t now_ns) {
     case K::stream_no_target:
       if (mode_ == Mode::tracking) start_hold(HoldReason::no_target);
       put(r, Result::ok, mode_, "no target: holding");
+      break;
+    case K::stream_deadline:
+      if (mode_ == Mode::tracking && streaming_) start_hold(HoldReason::gaze_deadline);
+      put(r, Result::ok, mode_, "gaze stream deadline missed: holding");
       break;
     case K::client_lost:
       if (mode_ == Mode::tracking) start_hold(HoldReason::client_lost);

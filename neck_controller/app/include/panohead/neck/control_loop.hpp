@@ -24,7 +24,14 @@ struct RequestMsg {
 };
 struct ReplyMsg {
   std::uint64_t token = 0;
+  std::uint64_t cycle = 0;  // snapshot.cycles > cycle: the snapshot includes this request's effect
   CommandReply reply{};
+};
+// New gains/limits (already validate()d by the sender), applied at a cycle boundary; answered on
+// `replies` with the same token.
+struct ConfigMsg {
+  std::uint64_t token = 0;
+  ControllerConfig config{};
 };
 struct LoopSnapshot {
   Telemetry tel{};
@@ -46,6 +53,7 @@ class ControlLoop {
 
   SpscQueue<RequestMsg, 64> requests;
   SpscQueue<ReplyMsg, 64> replies;
+  SpscQueue<ConfigMsg, 2> configs;
   SeqLock<LoopSnapshot> snapshot;
 
  private:

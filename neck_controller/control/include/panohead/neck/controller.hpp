@@ -6,7 +6,7 @@
 // and `now_ns` only stamps records.
 //
 // Modes (IDL panohead::Mode): DISABLED → HOMING → READY ↔ TRACKING; any → FAULT or ESTOP.
-//   enable: DISABLED → READY (homed only);  home: DISABLED/READY → HOMING → READY;
+//   enable: DISABLED → READY (unhomed: holds in place, targets refused);  home: DISABLED/READY → HOMING → READY;
 //   disable: any but ESTOP/FAULT → DISABLED;  stop: TRACKING → READY, decelerating to hold;
 //   reset_fault: FAULT → DISABLED once no fault cause is present; ESTOP → DISABLED once released.
 // Safety reactions (SPEC §4, §7):
@@ -151,7 +151,7 @@ struct ControlOutput {
 // Requests the controller handles itself (ownership, version and parameters live in the server).
 struct Command {
   enum class Kind : std::uint8_t { enable, disable, home, reset_fault, stop, gaze_target, joint_target, stream_gaze,
-                                    stream_no_target, client_lost };
+                                    stream_no_target, stream_deadline, client_lost };
   Kind kind = Kind::stop;
   Vec3 joint_rad{};                      // joint_target
   double max_velocity_rad_s = 0.0;       // joint_target: 0 = configured
@@ -184,6 +184,8 @@ class Controller {
  public:
   explicit Controller(const ControllerConfig& c);  // c must pass validate()
   // Replaces gains/limits at a cycle boundary (c must pass validate()); keeps mode and position.
+  // A joint whose trajectory limits or soft limits change is re-planned from rest at its current
+  // set-point (callers change those only while the head is not moving); other changes keep motions.
   void apply_config(const ControllerConfig& c);
 
   CommandReply handle(const Command& cmd, std::int64_t now_ns);
@@ -208,6 +210,7 @@ class Controller {
   Vec3 feedforward_v(const Vec3& motor_vel, const Vec3& motor_acc, const Vec3& q) const;
 
   ControllerConfig cfg_;
+  bool configured_ = false;
   Kinematics kin_;
   std::array<CounterUnwrap, kMotors> unwrap_;
   std::array<AxisTrajectory, kJoints> traj_{};
