@@ -32,15 +32,22 @@ class LockstepController:
         self.frames: list[Rx] = []
         self.step_timeout_s = step_timeout_s
         self.last_cmd: bytes | None = None
+        self._cmd_cache: dict[tuple, bytes] = {}  # encoding is the slow part in an emulated VM
+        self._sync_cache: dict[int, bytes] = {}
 
     def send(self, frame_id: int, data: bytes) -> None:
         self.bus.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
 
     def command(self, enable=(True, True, True), volts=(0.0, 0.0, 0.0), clear_fault=False) -> bytes:
-        data = pc.encode(self.db, "DRIVE_CMD", {
-            "enable_yaw": int(enable[0]), "enable_a": int(enable[1]), "enable_b": int(enable[2]),
-            "clear_fault": int(clear_fault), "voltage_yaw": volts[0], "voltage_a": volts[1], "voltage_b": volts[2],
-        }, counter=self.counter)
+        key = (tuple(bool(e) for e in enable), tuple(volts), bool(clear_fault), self.counter)
+        data = self._cmd_cache.get(key)
+        if data is None:
+            data = pc.encode(self.db, "DRIVE_CMD", {
+                "enable_yaw": int(enable[0]), "enable_a": int(enable[1]), "enable_b": int(enable[2]),
+                "clear_fault": int(clear_fault), "voltage_yaw": volts[0], "voltage_a": volts[1], "voltage_b": volts[2],
+            }, counter=self.counter)
+            if len(self._cmd_cache) < 4096:
+                self._cmd_cache[key] = data
         self.counter = pc.next_counter(self.counter)
         self.send(pc.DRIVE_CMD_ID, data)
         self.last_cmd = data
@@ -67,7 +74,10 @@ class LockstepController:
     def sync(self, expect=(0, 1, 2)) -> list[Rx]:
         """SYNC(step); waits for DRIVE_FB of the drives in ``expect``; returns this step's frames so far."""
         self.drain()
-        self.send(pc.SYNC_ID, pc.encode(self.db, "SYNC", {"step": self.step & 0xFFFF}))
+        n = self.step & 0xFFFF
+        if n not in self._sync_cache:
+            self._sync_cache[n] = pc.encode(self.db, "SYNC", {"step": n})
+        self.send(pc.SYNC_ID, self._sync_cache[n])
         self.step += 1
         first = len(self.frames)
         missing = set(expect)

@@ -312,9 +312,7 @@ TEST(Injection, EstopLineSendsEstopFramesAndStopsDrivesSagTripsUndervoltage) {
   inj.estop_line = true;
   rig.nodes().set_injection(inj);
   auto frames = rig.run(250, kAllOn, {3, 3, 3});
-  const int estops = count_id(frames, proto::id::estop);
-  EXPECT_GE(estops, 3);  // at once, then every 100 ms
-  EXPECT_LE(estops, 4);
+  EXPECT_EQ(count_id(frames, proto::id::estop), 3) << "at once, then every 100 ms while active";
   proto::Estop e;
   for (const auto& f : frames)
     if (f.id == proto::id::estop) {

@@ -216,7 +216,8 @@ void NeckNodes::send_step_frames() {
   if (inj_.estop_line != line_estop_sent_) {
     send_estop(inj_.estop_line);
     line_estop_sent_ = inj_.estop_line;
-  } else if (inj_.estop_line && steps() % slow_every_steps_ == 0) {
+    line_estop_since_step_ = steps();
+  } else if (inj_.estop_line && (steps() - line_estop_since_step_) % slow_every_steps_ == 0) {
     send_estop(true);
   }
 

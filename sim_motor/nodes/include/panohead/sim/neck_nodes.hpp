@@ -85,6 +85,7 @@ class NeckNodes {
   Injection inj_{};
   bool bus_estop_ = false;
   bool line_estop_sent_ = false;
+  std::int64_t line_estop_since_step_ = 0;
   std::uint8_t estop_counter_ = 0;
   std::int64_t schedule_step_ = 0;  // lockstep: the SYNC's step number; real time: own step count
   bool have_sync_ = false;
