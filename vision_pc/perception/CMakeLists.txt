@@ -5,14 +5,17 @@ add_library(panohead_perception
   src/ego_motion.cpp
   src/panorama.cpp
   src/segmentation.cpp
-  src/attention.cpp)
+  src/attention.cpp
+  src/tracker.cpp
+  src/pipeline.cpp
+  src/detect_io.cpp)
 target_include_directories(panohead_perception PUBLIC include)
-target_link_libraries(panohead_perception PUBLIC ${OpenCV_LIBS} Eigen3::Eigen Threads::Threads)
+target_link_libraries(panohead_perception PUBLIC panohead_geometry panohead_config ${OpenCV_LIBS} Eigen3::Eigen Threads::Threads)
 panohead_warnings(panohead_perception)
 
-add_library(panohead_perception_commands src/commands.cpp)
+add_library(panohead_perception_commands src/commands.cpp src/run_process.cpp)
 target_include_directories(panohead_perception_commands PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../src)
-target_link_libraries(panohead_perception_commands PUBLIC panohead_config panohead_perception)
+target_link_libraries(panohead_perception_commands PUBLIC panohead_config panohead_perception PRIVATE opencv_imgcodecs)
 panohead_warnings(panohead_perception_commands)
 
 panohead_add_gtest(perception_test

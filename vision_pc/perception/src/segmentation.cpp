@@ -175,7 +175,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   if (last_gray_.empty()) {
     mask_ = cv::Mat::zeros(gray.size(), CV_8UC1);
     score_ = cv::Mat::zeros(gray.size(), CV_32FC1);
-    stack_.push_front(seen_gray);
+    stack_.push_front({seen_gray, cv::Mat::zeros(gray.size(), CV_8UC1)});
     last_gray_ = seen_gray;
     last_pose_ = r_base_rig;
     last_known_ = known_pose;
@@ -236,36 +236,49 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   }
   const double g1 = 1.0 + fit.model.gain, off = fit.model.offset;
   for (auto& entry : stack_) {
-    cv::Mat moved;
-    cv::remap(entry, moved, ex, ey, cv::INTER_LINEAR, cv::BORDER_WRAP);
+    cv::Mat moved, moved_mask;
+    cv::remap(entry.gray, moved, ex, ey, cv::INTER_LINEAR, cv::BORDER_WRAP);
     unseen_outside_rows(ey, moved);
-    moved.convertTo(entry, CV_32F, g1, off);
+    moved.convertTo(entry.gray, CV_32F, g1, off);
+    cv::remap(entry.moving, moved_mask, ex, ey, cv::INTER_NEAREST, cv::BORDER_WRAP);
+    entry.moving = moved_mask;
   }
 
-  // 4. Background median and normalised residual.
+  // 4. Background median (selective) and normalised residual.
   score_ = cv::Mat::zeros(gray.size(), CV_32FC1);
   mask_ = cv::Mat::zeros(gray.size(), CV_8UC1);
+  cv::Mat background(gray.size(), CV_32FC1, cv::Scalar(kUnseen));
   if (static_cast<int>(stack_.size()) >= config_.min_history) {
     cv::Mat residual(gray.size(), CV_32FC1, cv::Scalar(0)), usable(gray.size(), CV_8UC1, cv::Scalar(0));
     std::vector<const float*> rows(stack_.size());
-    float vals[16];
-    const int need = std::min<int>(config_.min_history, static_cast<int>(stack_.size()));
+    std::vector<const std::uint8_t*> flags(stack_.size());
+    float still[16], all[16];
+    const int need = config_.min_history;
     for (int i = 0; i < gray.rows; ++i) {
-      for (std::size_t k = 0; k < stack_.size(); ++k) rows[k] = stack_[k].ptr<float>(i);
+      for (std::size_t k = 0; k < stack_.size(); ++k) {
+        rows[k] = stack_[k].gray.ptr<float>(i);
+        flags[k] = stack_[k].moving.ptr<std::uint8_t>(i);
+      }
       const float* c = seen_gray.ptr<float>(i);
       float* r = residual.ptr<float>(i);
+      float* bg = background.ptr<float>(i);
       auto* u = usable.ptr<std::uint8_t>(i);
       for (int j = 0; j < gray.cols; ++j) {
         if (!(c[j] == c[j])) continue;
-        int n = 0;
+        int n_still = 0, n_all = 0;
         for (std::size_t k = 0; k < rows.size(); ++k) {
           const float v = rows[k][j];
-          if (v == v) vals[n++] = v;
+          if (!(v == v)) continue;
+          all[n_all++] = v;
+          if (!flags[k][j]) still[n_still++] = v;
         }
+        float* vals = n_still >= need ? still : all;
+        const int n = n_still >= need ? n_still : n_all;
         if (n < need) continue;
         std::nth_element(vals, vals + n / 2, vals + n);
         float med = vals[n / 2];
         if (n % 2 == 0) med = 0.5f * (med + *std::max_element(vals, vals + n / 2));
+        bg[j] = med;
         r[j] = c[j] - med;
         u[j] = 1;
       }
@@ -300,19 +313,61 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
         m[j] = sc[j] > thr ? 255 : 0;
       }
     }
+    if (config_.shadow_ncc > 0) suppress_illumination(seen_gray, background, mask_);
   }
-  stack_.push_front(seen_gray);
-  while (static_cast<int>(stack_.size()) > config_.history_frames) stack_.pop_back();
-  last_gray_ = seen_gray;
-  last_pose_ = r_base_rig;
-  last_known_ = known_pose;
   if (stats) stats->residual_ms += elapsed_ms(t0);
 
   t0 = std::chrono::steady_clock::now();
   clean_mask(mask_, config_.close_px, config_.open_px);
+  if (config_.vertical_close_px > 1)
+    cv::morphologyEx(mask_, mask_, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_RECT, {1, config_.vertical_close_px}));
   regions = extract_regions(mask_, score_, pano_bgr, spec_, config_.min_area_px);
+  // The frame joins the stack with its moving pixels marked (dilated: object borders are blurred).
+  cv::Mat stored_mask;
+  if (config_.moving_dilate_px > 0) {
+    const int k = 2 * config_.moving_dilate_px + 1;
+    cv::dilate(mask_, stored_mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
+  } else {
+    stored_mask = mask_.clone();
+  }
+  stack_.push_front({seen_gray, stored_mask});
+  while (static_cast<int>(stack_.size()) > config_.history_frames) stack_.pop_back();
+  last_gray_ = seen_gray;
+  last_pose_ = r_base_rig;
+  last_known_ = known_pose;
   if (stats) stats->regions_ms += elapsed_ms(t0);
   return regions;
+}
+
+void MotionSegmenter::suppress_illumination(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const {
+  // Local zero-mean NCC over 5×5 windows and the local brightness ratio, from box filters.
+  cv::Mat c = cur.clone(), b = background.clone();
+  const cv::Mat bad = (c != c) | (b != b);
+  c.setTo(0.f, bad);
+  b.setTo(0.f, bad);
+  const cv::Size win(5, 5);
+  cv::Mat mc, mb, mcc, mbb, mcb;
+  cv::boxFilter(c, mc, CV_32F, win);
+  cv::boxFilter(b, mb, CV_32F, win);
+  cv::boxFilter(c.mul(c), mcc, CV_32F, win);
+  cv::boxFilter(b.mul(b), mbb, CV_32F, win);
+  cv::boxFilter(c.mul(b), mcb, CV_32F, win);
+  const auto ncc_min = static_cast<float>(config_.shadow_ncc);
+  const auto rmax = static_cast<float>(config_.shadow_ratio_max);
+  for (int i = 0; i < mask.rows; ++i) {
+    auto* m = mask.ptr<std::uint8_t>(i);
+    const auto* bd = bad.ptr<std::uint8_t>(i);
+    for (int j = 0; j < mask.cols; ++j) {
+      if (!m[j] || bd[j]) continue;
+      const float ac = mc.at<float>(i, j), ab = mb.at<float>(i, j);
+      const float vc = mcc.at<float>(i, j) - ac * ac, vb = mbb.at<float>(i, j) - ab * ab;
+      const float cov = mcb.at<float>(i, j) - ac * ab;
+      if (vc < 4.f || vb < 4.f || ab < 1.f || ac < 1.f) continue;  // flat patch: texture says nothing
+      const float ncc = cov / std::sqrt(vc * vb);
+      const float ratio = ac / ab;
+      if (ncc >= ncc_min && ratio <= rmax && ratio >= 1.f / rmax) m[j] = 0;
+    }
+  }
 }
 
 Mog2Segmenter::Mog2Segmenter(PanoramaSpec spec, cv::Mat valid, const SegmentationConfig& config)

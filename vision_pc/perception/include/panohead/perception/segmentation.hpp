@@ -7,11 +7,15 @@
 //   3. carry a stack of the last N frames into frame t's coordinates and photometry with that
 //      composed motion (one remap per stored frame per step), so the stack always shows the static
 //      world as frame t sees it;
-//   4. background = per-pixel median of the stack (an object that covers a pixel in fewer than half of
-//      the stored frames is not in it: no "ghost" where the object was, unlike frame differencing);
+//   4. background = per-pixel median of the stack, over the samples that were not moving when stored
+//      (selective update: no "ghost" where an object was, unlike frame differencing); where fewer than
+//      min_history such samples remain (an object that stopped), all samples are used, so a stopped
+//      object joins the background after ≈ N/2 frames;
 //   5. normalised residual n = |cur − bg| / √(σ² + (δ·|∇I|)²) (misregistration of δ px leaves ≈ δ·|∇I|),
 //      moving where n > threshold; morphology, connected components (the 360° seam is joined).
-// An object that stops fades into the background after ≈ N/2 frames: it becomes "static".
+//   6. illumination, not motion: a flagged pixel whose 5×5 neighbourhood keeps its texture
+//      (normalised cross-correlation with the background ≥ shadow_ncc) while its brightness changed
+//      by a factor in [1/shadow_ratio_max, shadow_ratio_max] is a shadow or a local lighting change.
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
@@ -30,12 +34,16 @@ struct SegmentationConfig {
                         .min_sigma = 1.0, .wrap_x = true};
   double threshold = 4.0;         // normalised residual threshold (robust standard deviations)
   double misregistration_px = 0.5;  // δ above: alignment tolerance, panorama pixels
-  int history_frames = 6;         // N above: stored past frames (background median), [3, 15]
+  int history_frames = 8;         // N above: stored past frames (background median), [3, 15]
   int min_history = 3;            // no decision before this many past frames are stored
   int close_px = 5;               // closing kernel (merges fragments of one object), pixels, odd
   int open_px = 3;                // opening kernel (removes specks), pixels, odd
   int min_area_px = 30;           // smallest region kept, panorama pixels
   int valid_erode_px = 2;         // margin kept from the mirror ring's edges, pixels
+  int vertical_close_px = 15;     // extra vertical closing (joins a person's torso and legs), pixels
+  int moving_dilate_px = 2;       // moving mask dilation before it is excluded from the background
+  double shadow_ncc = 0.85;       // texture kept above this NCC → illumination change (0 disables)
+  double shadow_ratio_max = 3.0;  // brightness ratio range of an illumination change
 };
 
 struct Region {
@@ -78,10 +86,16 @@ class MotionSegmenter {
   void reset();
 
  private:
+  void suppress_illumination(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const;
+
   PanoramaSpec spec_;
   cv::Mat valid_;
   SegmentationConfig config_;
-  std::deque<cv::Mat> stack_;  // past grey frames (CV_32FC1, NaN = unseen) in the last frame's coordinates
+  struct Past {
+    cv::Mat gray;    // CV_32FC1, NaN = unseen, in the last frame's coordinates and photometry
+    cv::Mat moving;  // CV_8UC1, the (dilated) moving mask it had: not background there
+  };
+  std::deque<Past> stack_;
   cv::Mat last_gray_;          // frame t−1 as seen (NaN outside the mirror)
   Eigen::Matrix3d last_pose_ = Eigen::Matrix3d::Identity();
   bool last_known_ = false;

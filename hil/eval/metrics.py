@@ -1,0 +1,150 @@
+"""Pure scoring of `vision_pc detect` output against a renderer spool's ground truth (docs/render.md).
+
+A detection is one output object with "moving": true. It matches a ground-truth object when the angle
+between their directions seen from F2 is <= match_deg (3 deg); matching is one-to-one, nearest first.
+Positives are the ground-truth objects that are moving and visible in both cameras (at least
+min_pixels mask pixels in each). Unmatched detections are false positives.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+
+def angle_between(az1: float, el1: float, az2: float, el2: float) -> float:
+    """Great-circle angle between two (azimuth, elevation) directions, radians (haversine)."""
+    da, de = az2 - az1, el2 - el1
+    h = math.sin(de / 2) ** 2 + math.cos(el1) * math.cos(el2) * math.sin(da / 2) ** 2
+    return 2 * math.asin(min(1.0, math.sqrt(h)))
+
+
+def wrap(a: float) -> float:
+    return math.remainder(a, 2 * math.pi)
+
+
+def positives(gt: dict, min_pixels: int) -> list[dict]:
+    out = []
+    for o in gt["objects"]:
+        px = o.get("pixels", {})
+        if o["moving"] and all((px.get(c) or {}).get("count", 0) >= min_pixels for c in ("cam1", "cam3")):
+            out.append(o)
+    return out
+
+
+def match(dets: list[dict], gts: list[dict], match_rad: float) -> list[tuple[int, int, float]]:
+    pairs = sorted((angle_between(d["azimuth_rad"], d["elevation_rad"], g["azimuth_rad"], g["elevation_rad"]), i, j)
+                   for i, d in enumerate(dets) for j, g in enumerate(gts))
+    used_d, used_g, out = set(), set(), []
+    for ang, i, j in pairs:
+        if ang > match_rad or i in used_d or j in used_g:
+            continue
+        used_d.add(i)
+        used_g.add(j)
+        out.append((i, j, ang))
+    return out
+
+
+def rule_group(gt: dict, margin_m: float, min_pixels: int) -> set[int]:
+    """SPEC 3.6 from ground truth: ids of the visible movers within margin_m of the nearest one."""
+    movers = positives(gt, min_pixels)
+    if not movers:
+        return set()
+    nearest = min(o["depth_m"] for o in movers)
+    return {o["id"] for o in movers if o["depth_m"] <= nearest + margin_m}
+
+
+def percentile(values: list[float], q: float) -> float | None:
+    if not values:
+        return None
+    v = sorted(values)
+    k = (len(v) - 1) * q / 100.0
+    lo, hi = math.floor(k), math.ceil(k)
+    return v[lo] + (v[hi] - v[lo]) * (k - lo)
+
+
+@dataclass
+class Score:
+    frames: int = 0
+    tp: int = 0
+    fp: int = 0
+    fn: int = 0
+    fp_frames: int = 0
+    az_err_deg: list = field(default_factory=list)
+    el_err_deg: list = field(default_factory=list)
+    depth_rel: dict = field(default_factory=lambda: {"<1 m": [], "1-3 m": [], ">3 m": []})
+    attention_ok: int = 0
+    attention_n: int = 0
+
+    @property
+    def precision(self) -> float | None:
+        return self.tp / (self.tp + self.fp) if self.tp + self.fp else None
+
+    @property
+    def recall(self) -> float | None:
+        return self.tp / (self.tp + self.fn) if self.tp + self.fn else None
+
+    @property
+    def f1(self) -> float | None:
+        p, r = self.precision, self.recall
+        if p is None or r is None:
+            # No positives and no detections: perfect; detections without positives: F1 0.
+            return 1.0 if self.tp + self.fp + self.fn == 0 else 0.0
+        return 2 * p * r / (p + r) if p + r else 0.0
+
+    @property
+    def fp_per_100(self) -> float:
+        return 100.0 * self.fp_frames / self.frames if self.frames else 0.0
+
+    @property
+    def attention(self) -> float | None:
+        return self.attention_ok / self.attention_n if self.attention_n else None
+
+
+def depth_bucket(d: float) -> str:
+    return "<1 m" if d < 1.0 else ("1-3 m" if d <= 3.0 else ">3 m")
+
+
+def score_sequence(records: list[dict], gts: dict[str, dict], match_deg: float = 3.0, min_pixels: int = 200,
+                   margin_m: float = 0.3, transient_s: float = 0.5) -> Score:
+    """records: detect's JSON lines in order; gts: frame name -> ground-truth JSON."""
+    s = Score()
+    match_rad = math.radians(match_deg)
+    last_group: set[int] | None = None
+    group_since = -math.inf
+    for rec in records:
+        gt = gts.get(rec["frame"])
+        if gt is None:
+            continue
+        s.frames += 1
+        dets = [o for o in rec["objects"] if o["moving"]]
+        gts_pos = positives(gt, min_pixels)
+        m = match(dets, gts_pos, match_rad)
+        s.tp += len(m)
+        fp = len(dets) - len(m)
+        s.fp += fp
+        s.fn += len(gts_pos) - len(m)
+        s.fp_frames += fp > 0
+        for i, j, _ in m:
+            d, g = dets[i], gts_pos[j]
+            s.az_err_deg.append(abs(math.degrees(wrap(d["azimuth_rad"] - g["azimuth_rad"]))))
+            s.el_err_deg.append(abs(math.degrees(d["elevation_rad"] - g["elevation_rad"])))
+            s.depth_rel[depth_bucket(g["depth_m"])].append(abs(d["depth_m"] - g["depth_m"]) / g["depth_m"])
+        # Attention: the chosen target (a track id among the objects) must be one of the rule's group.
+        t = gt["stamp_s"]
+        group = rule_group(gt, margin_m, min_pixels)
+        if group != last_group:
+            last_group, group_since = group, t
+        if t - group_since < transient_s:
+            continue  # switching transient
+        s.attention_n += 1
+        target = rec.get("target")
+        if target is None:
+            s.attention_ok += not group
+            continue
+        obj = next((o for o in rec["objects"] if o["id"] == target), None)
+        if obj is None or not group:
+            continue
+        cands = [g for g in gt["objects"] if g["id"] in group]
+        best = min(cands, key=lambda g: angle_between(obj["azimuth_rad"], obj["elevation_rad"], g["azimuth_rad"], g["elevation_rad"]))
+        s.attention_ok += angle_between(obj["azimuth_rad"], obj["elevation_rad"], best["azimuth_rad"], best["elevation_rad"]) <= match_rad
+    return s

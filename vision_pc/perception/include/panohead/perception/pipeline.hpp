@@ -1,0 +1,116 @@
+#pragma once
+// The perception pipeline of SPEC §3 (paper Table II, improved), one frame pair at a time:
+//   1. both omni frames → low-res panoramas (pyrDown + one precomputed remap), in parallel;
+//   2. ego-motion-compensated motion segmentation per camera (segmentation.hpp), in parallel;
+//   3. region features (area, centroid (α, ε), RGB mean/variance, motion);
+//   4. 1-omni ↔ 3-omni matching: the two centroid rays must meet (the rig's epipolar constraint,
+//      checked by the geometry library's triangulation) and the features must agree;
+//   5. depth with σ by triangulation through the geometry library, plus corrected Eq. 14 through
+//      the 1-desired rectification where it is defined (not in the epipole bands);
+//   6. tracking and attention (tracker.hpp, attention.hpp).
+// Angles out are seen from F2 in the rig frame (docs/frames.md). Time is passed in (image stamps).
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "panohead/geometry/rig.hpp"
+#include "panohead/geometry/stereo.hpp"
+#include "panohead/perception/attention.hpp"
+#include "panohead/perception/ego_motion.hpp"
+#include "panohead/perception/panorama.hpp"
+#include "panohead/perception/segmentation.hpp"
+#include "panohead/perception/tracker.hpp"
+
+namespace panohead::config { class Section; }
+
+namespace panohead::perception {
+
+struct MatchConfig {
+  double max_gap_rad = 0.035;   // centroid rays must pass within this angle (seen from the nearer viewpoint)
+  double color_weight = 1.0;    // weight of the RGB-mean distance (in pooled standard deviations)
+  double area_weight = 0.5;     // weight of |log(solid angle 1 / solid angle 3)|
+  double max_cost = 6.0;        // pairs costlier than this are not matched
+  double min_depth_m = 0.2;     // nearer than this is not a plausible object
+  double max_depth_m = 10.0;
+};
+
+struct PipelineConfig {
+  int panorama_width_px = 720;          // columns over 360°
+  double panorama_step_deg = 0.5;       // elevation step (rows) — square pixels with 720 columns
+  int panorama_level = 2;               // pyrDown steps before unwarping
+  SegmentationConfig segmentation;
+  MatchConfig match;
+  TrackerConfig tracker;
+  AttentionConfig attention;
+  double sigma_px = 0.5;                // pixel noise for depth uncertainty (1σ)
+  bool parallel = true;                 // both cameras on two threads
+  // Which segmentation feeds matching: ours, or OpenCV MOG2 on the same panoramas (the baseline).
+  enum class Segmenter { kEgoMotion, kMog2 } segmenter = Segmenter::kEgoMotion;
+};
+
+// Reads the perception keys of config/vision_pc.yaml (section by section, each key with its range).
+PipelineConfig read_pipeline_config(const config::Section& root);
+
+struct StereoObject {
+  double azimuth_rad = 0.0, elevation_rad = 0.0;  // from F2
+  double depth_m = 0.0, sigma_depth_m = 0.0;      // triangulated
+  std::optional<double> depth_eq14_m;             // via 1-desired, when defined
+  double motion_score = 0.0;                      // mean normalised residual of the two regions
+  Region r1, r3;
+};
+
+struct StageTimes {
+  double unwarp_ms = 0, ego_ms = 0, dominant_ms = 0, residual_ms = 0, regions_ms = 0;  // per camera, summed
+  double segment_wall_ms = 0;  // wall time of steps 1–3 for both cameras (parallel)
+  double match_ms = 0, track_ms = 0, total_ms = 0;
+};
+
+struct FrameResult {
+  std::int64_t stamp_ns = 0;
+  std::vector<StereoObject> detections;  // this frame's matched movers
+  std::vector<Track> tracks;             // live tracks (seen now, coasting, or static)
+  std::optional<int> target;             // attention: a track id, or nothing (hold)
+  AttentionDecision decision;
+  std::array<std::vector<Region>, 2> regions;       // per camera (1-omni, 3-omni)
+  bool have_pose = false;
+  StageTimes times;
+};
+
+class Pipeline {
+ public:
+  Pipeline(const geometry::Rig& rig, const PipelineConfig& config);
+  ~Pipeline();
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
+
+  // Processes one frame pair (BGR, the rig's image size) at stamp_ns; `joints` is the head pose at
+  // that time (nothing: unknown — the segmentation then relies on the image-based fit alone).
+  FrameResult process(const cv::Mat& bgr1, const cv::Mat& bgr3, std::int64_t stamp_ns,
+                      const std::optional<JointSample>& joints);
+
+  const PanoramaSpec& panorama() const { return spec_; }
+  const geometry::StereoRig& stereo() const { return stereo_; }
+  const cv::Mat& last_mask(int camera) const;
+  const cv::Mat& last_panorama(int camera) const { return pano_[static_cast<std::size_t>(camera)]; }
+  // Matches regions of the two cameras (public for tests).
+  std::vector<StereoObject> match(const std::vector<Region>& r1, const std::vector<Region>& r3) const;
+
+ private:
+  PipelineConfig config_;
+  geometry::Rig rig_;
+  geometry::StereoRig stereo_;
+  Eigen::Matrix3d r_hr_;
+  PanoramaSpec spec_;
+  std::array<PanoramaMap, 2> maps_;
+  std::array<std::unique_ptr<MotionSegmenter>, 2> seg_;
+  std::array<std::unique_ptr<Mog2Segmenter>, 2> mog2_;
+  std::array<cv::Mat, 2> pano_;
+  Tracker tracker_;
+  AttentionState attention_;
+};
+
+}  // namespace panohead::perception

@@ -1,0 +1,260 @@
+#include "panohead/perception/pipeline.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <future>
+#include <numbers>
+#include <stdexcept>
+
+#include "panohead/config.hpp"
+#include "panohead/geometry/unwarp.hpp"
+
+namespace panohead::perception {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+double elapsed_ms(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
+}
+
+Eigen::Vector3d direction(double azimuth_rad, double elevation_rad) {
+  return {std::cos(elevation_rad) * std::cos(azimuth_rad), std::cos(elevation_rad) * std::sin(azimuth_rad),
+          std::sin(elevation_rad)};
+}
+
+RayToPixel ray_to_pixel(const geometry::OmniCamera& cam) {
+  return [cam](const Eigen::Vector3d& d) -> std::optional<Eigen::Vector2d> {
+    const auto p = cam.project_direction(d);
+    if (!p.valid()) return std::nullopt;
+    return p.pixel;
+  };
+}
+
+}  // namespace
+
+PipelineConfig read_pipeline_config(const config::Section& root) {
+  PipelineConfig c;
+  const auto pano = root.section("panorama");
+  c.panorama_width_px = static_cast<int>(pano.integer("width_px", 90, 4096, c.panorama_width_px));
+  c.panorama_step_deg = pano.number("step_deg", 0.05, 5.0, c.panorama_step_deg);
+  c.panorama_level = static_cast<int>(pano.integer("level", 0, 4, c.panorama_level));
+
+  const auto seg = root.section("segmentation");
+  auto& s = c.segmentation;
+  s.threshold = seg.number("threshold", 1.0, 50.0, s.threshold);
+  s.misregistration_px = seg.number("misregistration_px", 0.0, 5.0, s.misregistration_px);
+  s.history_frames = static_cast<int>(seg.integer("history_frames", 3, 15, s.history_frames));
+  s.min_history = static_cast<int>(seg.integer("min_history", 1, 15, s.min_history));
+  if (s.min_history > s.history_frames) seg.fail("min_history", "must not exceed history_frames");
+  s.close_px = static_cast<int>(seg.integer("close_px", 1, 31, s.close_px));
+  s.open_px = static_cast<int>(seg.integer("open_px", 1, 31, s.open_px));
+  s.min_area_px = static_cast<int>(seg.integer("min_area_px", 1, 100000, s.min_area_px));
+  s.valid_erode_px = static_cast<int>(seg.integer("valid_erode_px", 0, 20, s.valid_erode_px));
+  s.motion.levels = static_cast<int>(seg.integer("motion_levels", 1, 6, s.motion.levels));
+  s.motion.iterations = static_cast<int>(seg.integer("motion_iterations", 1, 20, s.motion.iterations));
+  s.motion.finest_iterations = static_cast<int>(seg.integer("motion_finest_iterations", 0, 20, s.motion.finest_iterations));
+  s.motion.tukey_c = seg.number("tukey_c", 1.0, 20.0, s.motion.tukey_c);
+
+  const auto m = root.section("matching");
+  c.match.max_gap_rad = m.number("max_gap_deg", 0.1, 10.0, c.match.max_gap_rad / kDeg) * kDeg;
+  c.match.color_weight = m.number("color_weight", 0.0, 100.0, c.match.color_weight);
+  c.match.area_weight = m.number("area_weight", 0.0, 100.0, c.match.area_weight);
+  c.match.max_cost = m.number("max_cost", 0.1, 1000.0, c.match.max_cost);
+  c.match.min_depth_m = m.number("min_depth_m", 0.05, 100.0, c.match.min_depth_m);
+  c.match.max_depth_m = m.number("max_depth_m", 0.1, 1000.0, c.match.max_depth_m);
+  if (c.match.max_depth_m <= c.match.min_depth_m) m.fail("max_depth_m", "must exceed min_depth_m");
+
+  const auto t = root.section("tracking");
+  c.tracker.gate_rad = t.number("gate_deg", 0.5, 45.0, c.tracker.gate_rad / kDeg) * kDeg;
+  c.tracker.depth_gate_rel = t.number("depth_gate_rel", 0.05, 5.0, c.tracker.depth_gate_rel);
+  c.tracker.velocity_alpha = t.number("velocity_alpha", 0.01, 1.0, c.tracker.velocity_alpha);
+  c.tracker.coast_s = t.number("coast_s", 0.0, 10.0, c.tracker.coast_s);
+  c.tracker.static_keep_s = t.number("static_keep_s", 0.0, 600.0, c.tracker.static_keep_s);
+
+  const auto a = root.section("attention");
+  auto& at = c.attention;
+  at.w_near = a.number("w_near", 0.0, 10.0, at.w_near);
+  at.w_motion = a.number("w_motion", 0.0, 10.0, at.w_motion);
+  at.near_m = a.number("near_m", 0.0, 100.0, at.near_m);
+  at.far_m = a.number("far_m", 0.01, 100.0, at.far_m);
+  if (at.far_m <= at.near_m) a.fail("far_m", "must exceed near_m");
+  at.motion_ref_rad_s = a.number("motion_ref_rad_s", 0.001, 100.0, at.motion_ref_rad_s);
+  at.similar_margin_m = a.number("similar_margin_m", 0.0, 10.0, at.similar_margin_m);
+  at.hysteresis_m = a.number("hysteresis_m", 0.0, 10.0, at.hysteresis_m);
+  at.dwell_s = a.number("dwell_s", 0.05, 60.0, at.dwell_s);
+
+  const auto st = root.section("stereo");
+  c.sigma_px = st.number("sigma_px", 0.01, 10.0, c.sigma_px);
+  c.parallel = root.boolean("parallel_cameras", c.parallel);
+  return c;
+}
+
+Pipeline::Pipeline(const geometry::Rig& rig, const PipelineConfig& config)
+    : config_(config),
+      rig_(rig),
+      stereo_(rig, [&] {
+        geometry::StereoOptions o;
+        o.sigma_px = config.sigma_px;
+        o.max_gap_rad = config.match.max_gap_rad;
+        return o;
+      }()),
+      r_hr_(rig.mounting.rotation()),
+      tracker_(config.tracker) {
+  config_.attention.validate();
+  // Elevation range: the mirror's valid ring (both cameras are checked below through their masks).
+  const auto ring = geometry::PanoramaSpec::for_mirror(rig.omni1.mirror, config.panorama_width_px, 2,
+                                                       geometry::PanoramaProjection::kEquirectangular);
+  spec_.width_px = config.panorama_width_px;
+  spec_.elevation_min_rad = ring.elevation_min_rad;
+  spec_.elevation_max_rad = ring.elevation_max_rad;
+  spec_.height_px = std::max(8, static_cast<int>(std::lround((ring.elevation_max_rad - ring.elevation_min_rad) /
+                                                             (config.panorama_step_deg * kDeg))));
+  spec_.level = config.panorama_level;
+  const geometry::OmniCamera cams[2] = {stereo_.camera1(), stereo_.camera3()};
+  const geometry::Intrinsics* k[2] = {&rig.omni1.intrinsics, &rig.omni3.intrinsics};
+  for (std::size_t i = 0; i < 2; ++i) {
+    maps_[i] = build_panorama_map(spec_, ray_to_pixel(cams[i]), cv::Size(k[i]->width_px, k[i]->height_px));
+    if (cv::countNonZero(maps_[i].valid) == 0) throw std::invalid_argument("camera sees no valid panorama pixel");
+    if (config_.segmenter == PipelineConfig::Segmenter::kMog2)
+      mog2_[i] = std::make_unique<Mog2Segmenter>(spec_, maps_[i].valid, config_.segmentation);
+    else
+      seg_[i] = std::make_unique<MotionSegmenter>(spec_, maps_[i].valid, config_.segmentation);
+  }
+}
+
+Pipeline::~Pipeline() = default;
+
+const cv::Mat& Pipeline::last_mask(int camera) const {
+  const auto i = static_cast<std::size_t>(camera);
+  return seg_[i] ? seg_[i]->last_mask() : mog2_[i]->last_mask();
+}
+
+std::vector<StereoObject> Pipeline::match(const std::vector<Region>& r1, const std::vector<Region>& r3) const {
+  struct Cand {
+    double cost;
+    std::size_t i, j;
+  };
+  std::vector<Cand> cands;
+  const Eigen::Vector3d f3 = rig_.f3();
+  for (std::size_t i = 0; i < r1.size(); ++i) {
+    for (std::size_t j = 0; j < r3.size(); ++j) {
+      const auto tri = stereo_.triangulate_rays(direction(r1[i].azimuth_rad, r1[i].elevation_rad),
+                                                direction(r3[j].azimuth_rad, r3[j].elevation_rad));
+      if (!tri.valid()) continue;  // rays miss each other (epipolar constraint) or point behind a camera
+      if (tri.depth_m < config_.match.min_depth_m || tri.depth_m > config_.match.max_depth_m) continue;
+      const double gap_rad = tri.gap_m / std::max(1e-6, (tri.point_m - f3).norm());
+      double color2 = 0.0;
+      for (int c = 0; c < 3; ++c) {
+        const double pooled = 0.5 * (r1[i].rgb_var[c] + r3[j].rgb_var[c]) + 25.0;  // + 5 DN noise floor
+        const double d = r1[i].rgb_mean[c] - r3[j].rgb_mean[c];
+        color2 += d * d / pooled / 3.0;
+      }
+      const double area = std::log(std::max(1e-9, r1[i].solid_angle_sr) / std::max(1e-9, r3[j].solid_angle_sr));
+      const double g = gap_rad / config_.match.max_gap_rad;
+      const double cost = g * g + config_.match.color_weight * color2 + config_.match.area_weight * area * area;
+      if (cost <= config_.match.max_cost) cands.push_back({cost, i, j});
+    }
+  }
+  std::sort(cands.begin(), cands.end(), [](const Cand& a, const Cand& b) { return a.cost < b.cost; });
+  std::vector<char> used1(r1.size(), 0), used3(r3.size(), 0);
+  std::vector<StereoObject> out;
+  for (const auto& c : cands) {
+    if (used1[c.i] || used3[c.j]) continue;
+    used1[c.i] = used3[c.j] = 1;
+    const Eigen::Vector3d d1 = direction(r1[c.i].azimuth_rad, r1[c.i].elevation_rad);
+    const Eigen::Vector3d d3 = direction(r3[c.j].azimuth_rad, r3[c.j].elevation_rad);
+    StereoObject o;
+    o.r1 = r1[c.i];
+    o.r3 = r3[c.j];
+    o.motion_score = 0.5 * (r1[c.i].motion + r3[c.j].motion);
+    const auto p1 = stereo_.camera1().project_direction(d1), p3 = stereo_.camera3().project_direction(d3);
+    geometry::Triangulation tri;
+    if (p1.valid() && p3.valid()) tri = stereo_.triangulate(p1.pixel, p3.pixel);
+    if (!tri.valid()) {
+      tri = stereo_.triangulate_rays(d1, d3);  // no pixel Jacobian here: σ stays 0 (reported as such)
+      if (!tri.valid()) continue;
+    }
+    o.azimuth_rad = tri.azimuth_rad;
+    o.elevation_rad = tri.elevation_rad;
+    o.depth_m = tri.depth_m;
+    o.sigma_depth_m = tri.sigma_depth_m;
+    if (p1.valid() && p3.valid()) {
+      const auto rect = stereo_.rectify_1desired(p1.pixel, p3.pixel);
+      if (rect.valid()) o.depth_eq14_m = rect.depth_eq14_m;
+    }
+    out.push_back(o);
+  }
+  return out;
+}
+
+FrameResult Pipeline::process(const cv::Mat& bgr1, const cv::Mat& bgr3, std::int64_t stamp_ns,
+                              const std::optional<JointSample>& joints) {
+  const auto t_start = std::chrono::steady_clock::now();
+  const geometry::Intrinsics* k[2] = {&rig_.omni1.intrinsics, &rig_.omni3.intrinsics};
+  const cv::Mat* in[2] = {&bgr1, &bgr3};
+  for (int i = 0; i < 2; ++i) {
+    if (in[i]->type() != CV_8UC3 || in[i]->cols != k[i]->width_px || in[i]->rows != k[i]->height_px)
+      throw std::invalid_argument("camera " + std::string(i == 0 ? "1" : "3") + " frame is " + std::to_string(in[i]->cols) +
+                                  "x" + std::to_string(in[i]->rows) + " with " + std::to_string(in[i]->channels()) +
+                                  " channels; the calibration expects " + std::to_string(k[i]->width_px) + "x" +
+                                  std::to_string(k[i]->height_px) + " BGR");
+  }
+  FrameResult res;
+  res.stamp_ns = stamp_ns;
+  res.have_pose = joints.has_value();
+  const Eigen::Matrix3d r_br = joints ? Eigen::Matrix3d(head_rotation(*joints) * r_hr_) : Eigen::Matrix3d(r_hr_);
+  std::array<SegmentationStats, 2> stats;
+  std::array<double, 2> unwarp_ms{};
+  auto camera = [&](std::size_t i) {
+    auto t0 = std::chrono::steady_clock::now();
+    unwarp(*in[i], maps_[i], pano_[i]);
+    unwarp_ms[i] = elapsed_ms(t0);
+    if (seg_[i]) {
+      res.regions[i] = seg_[i]->process(pano_[i], r_br, joints.has_value(), &stats[i]);
+    } else {
+      t0 = std::chrono::steady_clock::now();
+      res.regions[i] = mog2_[i]->process(pano_[i]);
+      stats[i].residual_ms = elapsed_ms(t0);
+    }
+  };
+  auto t0 = std::chrono::steady_clock::now();
+  if (config_.parallel) {
+    auto other = std::async(std::launch::async, camera, std::size_t{1});
+    camera(0);
+    other.get();
+  } else {
+    camera(0);
+    camera(1);
+  }
+  res.times.segment_wall_ms = elapsed_ms(t0);
+  for (std::size_t i = 0; i < 2; ++i) {
+    res.times.unwarp_ms += unwarp_ms[i];
+    res.times.ego_ms += stats[i].ego_ms;
+    res.times.dominant_ms += stats[i].dominant_ms;
+    res.times.residual_ms += stats[i].residual_ms;
+    res.times.regions_ms += stats[i].regions_ms;
+  }
+
+  t0 = std::chrono::steady_clock::now();
+  res.detections = match(res.regions[0], res.regions[1]);
+  res.times.match_ms = elapsed_ms(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  std::vector<Observation> obs;
+  obs.reserve(res.detections.size());
+  for (const auto& d : res.detections)
+    obs.push_back({d.azimuth_rad, d.elevation_rad, d.depth_m, d.sigma_depth_m, d.motion_score});
+  res.tracks = tracker_.update(obs, stamp_ns);
+  std::vector<AttentionCandidate> cands;
+  cands.reserve(res.tracks.size());
+  for (const auto& t : res.tracks) cands.push_back({t.id, t.depth_m, t.speed_rad_s, t.moving});
+  res.decision = attention_step(config_.attention, attention_, cands, stamp_ns);
+  res.target = res.decision.target;
+  res.times.track_ms = elapsed_ms(t0);
+  res.times.total_ms = elapsed_ms(t_start);
+  return res;
+}
+
+}  // namespace panohead::perception

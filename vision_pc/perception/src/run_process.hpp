@@ -1,0 +1,35 @@
+#pragma once
+// The vision process (`vision_pc run`) and its configuration file (config/vision_pc.yaml).
+#include <string>
+
+#include "panohead/perception/pipeline.hpp"
+
+namespace panohead::vision {
+
+struct VisionConfig {
+  std::string calib_file = "calib/default_rig.yaml";
+  perception::PipelineConfig pipeline;
+  // sources
+  std::string cam1 = "/dev/video0", cam3 = "/dev/video1";
+  double pair_tolerance_ms = 40.0;
+  double fps = 6.0;
+  // DDS client
+  int domain_id = 0;
+  double reply_timeout_ms = 1000.0;
+  double joint_state_max_age_ms = 200.0;
+  double reconnect_period_ms = 1000.0;
+  bool home_on_start = true;
+  double k_disparity_near_rad = 0.1;  // disparity mapped to nearness 1 (SPEC §1 roll term)
+  // recording
+  std::string record_jsonl;
+  std::string record_video;
+  double max_runtime_s = 0.0;  // 0 = until stopped (SIGINT/SIGTERM) or the sources end
+};
+
+// Reads and validates every key of vision_pc.yaml; throws config::ConfigError naming file, key, line.
+VisionConfig read_vision_config(const std::string& path);
+
+int run_process(int argc, char** argv);
+int eval_scenarios(int argc, char** argv);
+
+}  // namespace panohead::vision

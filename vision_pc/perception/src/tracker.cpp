@@ -1,0 +1,84 @@
+#include "panohead/perception/tracker.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace panohead::perception {
+namespace {
+double angle_between(double a1, double e1, double a2, double e2) {
+  // Great-circle angle (haversine: accurate for small angles).
+  const double da = std::remainder(a2 - a1, 2 * std::numbers::pi), de = e2 - e1;
+  const double h = std::sin(de / 2) * std::sin(de / 2) + std::cos(e1) * std::cos(e2) * std::sin(da / 2) * std::sin(da / 2);
+  return 2 * std::asin(std::min(1.0, std::sqrt(h)));
+}
+}  // namespace
+
+const std::vector<Track>& Tracker::update(std::span<const Observation> obs, std::int64_t stamp_ns) {
+  struct Pair {
+    double cost;
+    std::size_t track, obs;
+  };
+  std::vector<Pair> pairs;
+  for (std::size_t t = 0; t < tracks_.size(); ++t) {
+    const Track& tr = tracks_[t];
+    const double since = static_cast<double>(stamp_ns - tr.last_seen_ns) * 1e-9;
+    const double pa = tr.azimuth_rad + tr.az_rate_rad_s * since, pe = tr.elevation_rad + tr.el_rate_rad_s * since;
+    for (std::size_t o = 0; o < obs.size(); ++o) {
+      const double ang = angle_between(pa, pe, obs[o].azimuth_rad, obs[o].elevation_rad);
+      const bool depth_ok = std::fabs(obs[o].depth_m - tr.depth_m) <= config_.depth_gate_rel * std::max(tr.depth_m, 0.3);
+      if (ang <= config_.gate_rad && depth_ok) pairs.push_back({ang, t, o});
+    }
+  }
+  std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.cost < b.cost; });
+  std::vector<char> track_used(tracks_.size(), 0), obs_used(obs.size(), 0);
+  for (auto& tr : tracks_) {
+    tr.seen_now = false;
+    tr.observation = -1;
+  }
+  for (const auto& p : pairs) {
+    if (track_used[p.track] || obs_used[p.obs]) continue;
+    track_used[p.track] = obs_used[p.obs] = 1;
+    Track& tr = tracks_[p.track];
+    const Observation& o = obs[p.obs];
+    const double since = std::max(1e-3, static_cast<double>(stamp_ns - tr.last_seen_ns) * 1e-9);
+    const double va = std::remainder(o.azimuth_rad - tr.azimuth_rad, 2 * std::numbers::pi) / since;
+    const double ve = (o.elevation_rad - tr.elevation_rad) / since;
+    const double k = config_.velocity_alpha;
+    tr.az_rate_rad_s = tr.hits == 1 ? va : (1 - k) * tr.az_rate_rad_s + k * va;
+    tr.el_rate_rad_s = tr.hits == 1 ? ve : (1 - k) * tr.el_rate_rad_s + k * ve;
+    tr.speed_rad_s = std::hypot(tr.az_rate_rad_s * std::cos(o.elevation_rad), tr.el_rate_rad_s);
+    tr.azimuth_rad = o.azimuth_rad;
+    tr.elevation_rad = o.elevation_rad;
+    tr.depth_m = o.depth_m;
+    tr.sigma_depth_m = o.sigma_depth_m;
+    tr.last_seen_ns = stamp_ns;
+    tr.hits += 1;
+    tr.seen_now = true;
+    tr.observation = static_cast<int>(p.obs);
+  }
+  for (std::size_t o = 0; o < obs.size(); ++o) {
+    if (obs_used[o]) continue;
+    Track tr;
+    tr.id = next_id_++;
+    tr.azimuth_rad = obs[o].azimuth_rad;
+    tr.elevation_rad = obs[o].elevation_rad;
+    tr.depth_m = obs[o].depth_m;
+    tr.sigma_depth_m = obs[o].sigma_depth_m;
+    tr.first_seen_ns = tr.last_seen_ns = stamp_ns;
+    tr.hits = 1;
+    tr.seen_now = true;
+    tr.observation = static_cast<int>(o);
+    tracks_.push_back(tr);
+  }
+  const auto keep_ns = static_cast<std::int64_t>(config_.static_keep_s * 1e9);
+  std::erase_if(tracks_, [&](const Track& t) { return stamp_ns - t.last_seen_ns > keep_ns; });
+  const auto coast_ns = static_cast<std::int64_t>(config_.coast_s * 1e9);
+  for (auto& t : tracks_) {
+    t.moving = stamp_ns - t.last_seen_ns <= coast_ns;
+    if (!t.moving) t.speed_rad_s = 0.0;
+  }
+  return tracks_;
+}
+
+}  // namespace panohead::perception
