@@ -47,6 +47,7 @@ void print_status(const LoopSnapshot& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // status lines reach a log or pipe as they happen
   panohead::cli::Parser cli("neck_controller", "panohead neck controller: PID servo of yaw, pitch and roll over CAN; DDS server.");
   cli.option("config", "FILE", "YAML configuration (SPEC §7)", "config/neck_controller.yaml");
   cli.option("backend", "NAME", "drives: 'can' (SocketCAN, config can.interface) or 'sim' (in-process plant)", "can");
