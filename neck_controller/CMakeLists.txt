@@ -50,3 +50,6 @@ panohead_add_gtest(neck_app_test SOURCES tests/app_test.cpp LIBS panohead_neck_a
 if(TARGET neck_app_test)
   target_compile_definitions(neck_app_test PRIVATE PANOHEAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+
+# libgpiod backends against a gpio-sim chip (skips without one: run through ci/vcan-run --gpio-sim).
+panohead_add_gtest(neck_gpio_test SOURCES tests/gpio_sim_test.cpp LIBS panohead_neck_backends)
