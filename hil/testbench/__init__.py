@@ -27,7 +27,7 @@ MAP_VERSION = 1
 INPUT = {
     "map_version": 0, "clock_mode": 1, "step": 2, "time_ns": 6, "joint_angle": 10, "joint_speed": 16,
     "joint_contacts": 22, "estop_active": 23, "bus_voltage": 24, "overruns": 26, "max_wake_latency": 28,
-    "sync_gaps": 30, "motor_base": 40, "motor_stride": 24, "m_angle": 0, "m_speed": 2, "m_current": 4,
+    "sync_gaps": 30, "tx_errors": 32, "motor_base": 40, "motor_stride": 24, "m_angle": 0, "m_speed": 2, "m_current": 4,
     "m_applied_v": 6, "m_gear_torque": 8, "m_encoder_count": 10, "m_reported": 12, "m_state": 13, "m_faults": 14,
     "m_stops": 15, "m_frames_sent": 16, "m_commands_ok": 17, "m_crc_errors": 18, "m_stale": 19, "m_timeouts": 20,
     "count": 112,
@@ -96,6 +96,7 @@ class Truth:
     overruns: int
     max_wake_latency_us: float
     sync_gaps: int
+    tx_errors: int                                # frames the CAN bus refused (lost)
     motors: tuple[MotorTruth, MotorTruth, MotorTruth]  # yaw, A, B
 
 
@@ -153,7 +154,7 @@ def decode_truth(r) -> Truth:
         contacts={"pitch_max": bool(c & 1), "pitch_min": bool(c & 2), "roll_max": bool(c & 4), "roll_min": bool(c & 8)},
         estop_active=bool(r[I["estop_active"]]), bus_voltage_v=_f32(r, I["bus_voltage"]),
         overruns=_u32(r, I["overruns"]), max_wake_latency_us=_f32(r, I["max_wake_latency"]),
-        sync_gaps=_u32(r, I["sync_gaps"]), motors=tuple(motors))
+        sync_gaps=_u32(r, I["sync_gaps"]), tx_errors=_u32(r, I["tx_errors"]), motors=tuple(motors))
 
 
 def check_register_map(printed: dict) -> list[str]:

@@ -243,13 +243,13 @@ TEST(Injection, DropCorruptRepeatDelaySilentOnTheBus) {
   inj.node[kYaw].delay_steps = 5;
   rig.nodes().set_injection(inj);
   std::vector<int> per_step;
-  for (int k = 0; k < 10; ++k) {
+  for (int k = 0; k < 20; ++k) {
     rig.command(kAllOff, {0, 0, 0});
     per_step.push_back(count_id(rig.sync(), proto::id::drive_fb(proto::Node::yaw)));
   }
-  EXPECT_EQ(per_step[0], 0);
-  EXPECT_EQ(per_step[3], 0);
-  EXPECT_EQ(per_step[5], 1) << "the frame of step 0 arrives at step 5";
+  std::vector<int> expected(20, 1);
+  std::fill_n(expected.begin(), 5, 0);  // the frame of step k arrives with step k + 5
+  EXPECT_EQ(per_step, expected);
 
   // Silent node: sends nothing, hears nothing, so its command times out.
   inj = Injection{};

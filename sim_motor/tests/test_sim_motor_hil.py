@@ -232,7 +232,8 @@ def test_injected_frame_faults_drop_corrupt_repeat_delay(fsim, fctrl):
     fctrl.run(20, ALL_OFF, expect=(A, B))
     fctrl.drain(0.1)
     per_step = [sum(1 for rx in fctrl.frames if rx.id == FB[YAW] and rx.step == s) for s in range(since, since + 20)]
-    assert per_step[:5] == [0] * 5 and per_step[5:] == [1] * 15, per_step
+    assert tb.truth().tx_errors == 0, "no frame lost to a full queue"
+    assert per_step == [0] * 5 + [1] * 15, per_step
 
 
 def test_injected_silent_node_is_bus_off_and_times_out(fsim, fctrl):
@@ -337,31 +338,30 @@ def test_lockstep_same_commands_give_bit_identical_feedback(bus):
 
 
 def test_realtime_clock_one_feedback_per_step_and_timeout(bus):
+    """Real time in an emulated VM: only tolerant checks (SPEC §7 leaves exact timing to lockstep)."""
     with SimMotor(clock="realtime", can="vcan0") as s:
         tb = s.bench()
         ctrl = LockstepController(bus)
-        ctrl.drain(0.2)
-        ctrl.frames.clear()
-        t0, step0 = time.monotonic(), tb.step()
-        enabled_seen = False
-        while time.monotonic() - t0 < 1.0:  # command at ~1 kHz (the VM may manage less)
+        t0, truth0 = time.monotonic(), tb.truth()
+        while time.monotonic() - t0 < 1.0:  # command at up to ~1 kHz (the VM may manage less)
             ctrl.command(ALL_ON, (3.0, 0.0, 0.0))
             ctrl.drain()
             time.sleep(0.0005)
-        step1, t1 = tb.step(), time.monotonic()
-        ctrl.drain(0.05)
-        fb = ctrl.decoded(FB[YAW])
-        enabled_seen = any(m["state"] == STATE["enabled"] for m in fb)
-        steps = step1 - step0
+        truth1, t1 = tb.truth(), time.monotonic()
+        ctrl.drain()
+        steps = truth1.step - truth0.step
         assert 0 < steps <= 1.1 * (t1 - t0) * 1000 + 10, "never faster than the 1 ms period"
-        assert abs(len(fb) - steps) <= 0.05 * steps + 20, "one DRIVE_FB per plant step"
-        assert enabled_seen
-        # Stop commanding: the drive switches off by itself (10 ms, generous wait for the VM).
-        tb.wait_for(lambda t: t.motors[YAW].drive_state == "fault", timeout_s=2.0)
-        assert tb.truth().motors[YAW].current_a == 0.0
+        # One DRIVE_FB per step, plus DRIVE_STATUS and HEARTBEAT every 100 steps (sim's own count).
+        sent = (truth1.motors[YAW].frames_sent - truth0.motors[YAW].frames_sent) & 0xFFFF
+        assert abs(sent - steps * 1.02) <= 4, (sent, steps)
+        fb = ctrl.decoded(FB[YAW])
+        assert fb and any(m["state"] == STATE["enabled"] for m in fb), "commands enabled the drive"
+        # Stop commanding: the drive switches itself off (10 ms; generous wait for the VM).
+        tb.wait_for(lambda t: t.motors[YAW].drive_state == "fault", timeout_s=3.0)
         truth = tb.truth()
+        assert truth.motors[YAW].current_a == 0.0 and truth.motors[YAW].timeouts >= 1
         print(f"realtime: {steps} steps in {t1 - t0:.2f} s, {truth.overruns} overruns, "
-              f"max wake latency {truth.max_wake_latency_us:.0f} us")
+              f"max wake latency {truth.max_wake_latency_us:.0f} us, {len(fb)} yaw DRIVE_FB received")
 
 
 def test_modbus_port_in_use_exits_2(bus):

@@ -45,6 +45,7 @@ void truth_to_registers(const Truth& t, std::uint16_t* r) {
   put_u32(r + in::overruns, t.overruns);
   put_f32(r + in::max_wake_latency, t.max_wake_latency_us);
   put_u32(r + in::sync_gaps, t.sync_gaps);
+  put_u32(r + in::tx_errors, t.tx_errors);
   for (int i = 0; i < kMotorCount; ++i) {
     std::uint16_t* m = r + in::motor_base + in::motor_stride * i;
     const auto& mt = t.motor[i];
@@ -247,7 +248,7 @@ std::string register_map_json() {
     << ", \"time_ns\": " << in::time_ns << ", \"joint_angle\": " << in::joint_angle << ", \"joint_speed\": "
     << in::joint_speed << ", \"joint_contacts\": " << in::joint_contacts << ", \"estop_active\": " << in::estop_active
     << ", \"bus_voltage\": " << in::bus_voltage << ", \"overruns\": " << in::overruns << ", \"max_wake_latency\": "
-    << in::max_wake_latency << ", \"sync_gaps\": " << in::sync_gaps << ", \"motor_base\": " << in::motor_base
+    << in::max_wake_latency << ", \"sync_gaps\": " << in::sync_gaps << ", \"tx_errors\": " << in::tx_errors << ", \"motor_base\": " << in::motor_base
     << ", \"motor_stride\": " << in::motor_stride << ", \"m_angle\": " << in::m_angle << ", \"m_speed\": " << in::m_speed
     << ", \"m_current\": " << in::m_current << ", \"m_applied_v\": " << in::m_applied_v << ", \"m_gear_torque\": "
     << in::m_gear_torque << ", \"m_encoder_count\": " << in::m_encoder_count << ", \"m_reported\": " << in::m_reported

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <ctime>
 
 namespace panohead::sim {
 
@@ -98,12 +99,22 @@ bool NeckNodes::on_frame(const can::Frame& f, std::int64_t now_ns) {
   }
 }
 
-void NeckNodes::send_raw(int node, const can::Frame& f) {
-  if (bus_.send(f) == can::Status::ok) {
-    ++frames_sent_[node];
-  } else {
-    ++tx_errors_;
+bool NeckNodes::send_with_retry(const can::Frame& f) {
+  // A CAN controller queues a burst; a full kernel queue (ENOBUFS, seen under emulation) is
+  // retried for up to ~1 ms before the frame counts as lost.
+  for (int attempt = 0; attempt < 20; ++attempt) {
+    const auto r = bus_.send(f);
+    if (r == can::Status::ok) return true;
+    if (r != can::Status::would_block) break;
+    const timespec pause{0, 50'000};
+    nanosleep(&pause, nullptr);
   }
+  ++tx_errors_;
+  return false;
+}
+
+void NeckNodes::send_raw(int node, const can::Frame& f) {
+  if (send_with_retry(f)) ++frames_sent_[node];
 }
 
 void NeckNodes::transmit(int node, const can::Frame& f) {
@@ -137,7 +148,7 @@ void NeckNodes::send_estop(bool active) {
   e.active = active;
   e.source = active ? proto::EstopSource::test_bench : proto::EstopSource::none;
   can::Frame f;
-  if (proto::encode(e, f) == proto::Result::ok && bus_.send(f) != can::Status::ok) ++tx_errors_;
+  if (proto::encode(e, f) == proto::Result::ok) send_with_retry(f);
 }
 
 std::uint16_t NeckNodes::reported_count(int i) {
@@ -277,6 +288,7 @@ void NeckNodes::fill_truth(Truth& t) const {
   t.bus_voltage_v = s.bus_voltage_v;
   t.estop_active = inj_.estop_line || bus_estop_;
   t.sync_gaps = sync_gaps_;
+  t.tx_errors = tx_errors_;
 }
 
 }  // namespace panohead::sim

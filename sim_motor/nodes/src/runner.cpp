@@ -37,6 +37,9 @@ RunStats run_realtime(NeckNodes& nodes, can::Bus& bus, Exchange& ex, std::ostrea
   ex.truth.store(make_truth(nodes, st));
   clock.start();
   while (!ex.stop.load(std::memory_order_relaxed) && (max_steps < 0 || st.steps < max_steps)) {
+    // Real time never waits for the Modbus thread: try_lock, else keep / publish next period.
+    Injection inj;
+    if (ex.injection.try_load(inj)) nodes.set_injection(inj);
     can::Frame f;
     for (;;) {
       const auto r = bus.receive(f, std::chrono::microseconds(0));
@@ -51,9 +54,6 @@ RunStats run_realtime(NeckNodes& nodes, can::Bus& bus, Exchange& ex, std::ostrea
       }
       nodes.on_frame(f, monotonic_ns());
     }
-    // Real time never waits for the Modbus thread: try_lock, else keep / publish next period.
-    Injection inj;
-    if (ex.injection.try_load(inj)) nodes.set_injection(inj);
     nodes.integrate(monotonic_ns());
     ++st.steps;
     ex.truth.try_store(make_truth(nodes, st));
@@ -83,11 +83,11 @@ RunStats run_lockstep(NeckNodes& nodes, can::Bus& bus, Exchange& ex, std::ostrea
       continue;
     }
     const std::int64_t now_ns = nodes.steps() * nodes.period_ns();
+    // Lockstep may wait for the lock (time does not run): an injection acknowledged before a frame
+    // was sent applies to that frame and its step, and the truth of a step is readable once its
+    // feedback is on the bus. That keeps fault-injection runs deterministic.
+    nodes.set_injection(ex.injection.load());
     if (nodes.on_frame(f, now_ns)) {
-      // Lockstep may wait for the lock (time does not run): an injection acknowledged before the
-      // SYNC was sent applies to this step, and the truth of a step is readable once its feedback
-      // is on the bus. That keeps fault-injection runs deterministic.
-      nodes.set_injection(ex.injection.load());
       nodes.integrate(now_ns);
       ++st.steps;
       ex.truth.store(make_truth(nodes, st));

@@ -23,6 +23,7 @@ inline constexpr int bus_voltage = 24;       // f32 V
 inline constexpr int overruns = 26;          // u32: real-time missed deadlines
 inline constexpr int max_wake_latency = 28;  // f32 µs: real-time worst wake-up lateness
 inline constexpr int sync_gaps = 30;         // u32: lockstep SYNC steps skipped
+inline constexpr int tx_errors = 32;         // u32: frames the CAN bus refused (lost), all nodes
 inline constexpr int motor_base = 40;        // per motor (0 yaw, 1 A, 2 B): base + stride·i
 inline constexpr int motor_stride = 24;
 // offsets inside a motor block

@@ -58,6 +58,7 @@ struct Truth {
   std::uint32_t overruns = 0;            // real-time mode: missed deadlines
   double max_wake_latency_us = 0;        // real-time mode: worst wake-up lateness so far
   std::uint32_t sync_gaps = 0;           // lockstep: SYNC step numbers that skipped
+  std::uint32_t tx_errors = 0;           // frames the bus refused (lost), all nodes
 };
 
 }  // namespace panohead::sim

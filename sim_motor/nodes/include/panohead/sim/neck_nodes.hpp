@@ -64,6 +64,7 @@ class NeckNodes {
 
   void transmit(int node, const can::Frame& f);
   void send_raw(int node, const can::Frame& f);
+  bool send_with_retry(const can::Frame& f);
   void send_estop(bool active);
   std::uint16_t reported_count(int node);
 
