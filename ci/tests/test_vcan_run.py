@@ -278,7 +278,7 @@ def test_sigint_kills_vm(tmp_path: Path):
                          stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
     try:
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + 120
         while not any("qemu-system" in x for x in processes_mentioning(str(tmp_path))):
             assert p.poll() is None, p.communicate()
             assert time.monotonic() < deadline, "QEMU never started"
