@@ -66,10 +66,12 @@ class LockstepController:
             return self.frames[-1]
         return None
 
-    def drain(self, quiet_s: float = 0.0) -> None:
-        """Collects every frame already received (and, with quiet_s, until the bus is quiet that long)."""
-        while self._receive(quiet_s) is not None:
-            pass
+    def drain(self, quiet_s: float = 0.0, max_frames: int | None = None) -> None:
+        """Collects every frame already received (and, with quiet_s, until the bus is quiet that
+        long), at most max_frames (a real-time sim never goes quiet)."""
+        n = 0
+        while (max_frames is None or n < max_frames) and self._receive(quiet_s) is not None:
+            n += 1
 
     def sync(self, expect=(0, 1, 2)) -> list[Rx]:
         """SYNC(step); waits for DRIVE_FB of the drives in ``expect``; returns this step's frames so far."""

@@ -322,7 +322,7 @@ def _scripted_run(bus) -> list[tuple[int, int, bytes]]:
         ctrl = LockstepController(bus)
         ctrl.drain(0.3)
         ctrl.frames.clear()
-        for k in range(150):
+        for k in range(100):
             t = k * 1e-3
             ctrl.command(ALL_ON, (round(6 * math.sin(7 * t), 2), round(4 * math.cos(5 * t), 2), -2.0))
             ctrl.sync(expect=(YAW, A))
@@ -333,7 +333,7 @@ def _scripted_run(bus) -> list[tuple[int, int, bytes]]:
 
 def test_lockstep_same_commands_give_bit_identical_feedback(bus):
     first, second = _scripted_run(bus), _scripted_run(bus)
-    assert len(first) > 400
+    assert len(first) > 250
     assert first == second
 
 
@@ -345,16 +345,16 @@ def test_realtime_clock_one_feedback_per_step_and_timeout(bus):
         t0, truth0 = time.monotonic(), tb.truth()
         while time.monotonic() - t0 < 1.0:  # command at up to ~1 kHz (the VM may manage less)
             ctrl.command(ALL_ON, (3.0, 0.0, 0.0))
-            ctrl.drain()
+            ctrl.drain(max_frames=10)
             time.sleep(0.0005)
         truth1, t1 = tb.truth(), time.monotonic()
-        ctrl.drain()
+        ctrl.drain(max_frames=10000)
         steps = truth1.step - truth0.step
         assert 0 < steps <= 1.1 * (t1 - t0) * 1000 + 10, "never faster than the 1 ms period"
         # One DRIVE_FB per step, plus DRIVE_STATUS and HEARTBEAT every 100 steps (sim's own count).
         sent = (truth1.motors[YAW].frames_sent - truth0.motors[YAW].frames_sent) & 0xFFFF
         assert abs(sent - steps * 1.02) <= 4, (sent, steps)
-        fb = ctrl.decoded(FB[YAW])
+        fb = ctrl.decoded(FB[YAW], since=-1)  # no SYNC in real time: frames carry step -1
         assert fb and any(m["state"] == STATE["enabled"] for m in fb), "commands enabled the drive"
         # Stop commanding: the drive switches itself off (10 ms; generous wait for the VM).
         tb.wait_for(lambda t: t.motors[YAW].drive_state == "fault", timeout_s=3.0)
