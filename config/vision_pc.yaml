@@ -1,4 +1,71 @@
-# vision_pc configuration (SPEC §3, §7). Every key documented with its range; unknown keys are rejected.
+# vision_pc configuration (SPEC §3, §7). Every key is documented with its unit and range; unknown keys
+# are rejected (vision_pc names the file, key and line). Every key is optional: the value here is the
+# built-in default. Angles in degrees only where the key says _deg.
 calib_file: calib/default_rig.yaml   # rig calibration (relative paths: from the working directory)
-dds:
+max_runtime_s: 0                     # [0, 1e7] s; stop after this long (0 = until SIGINT/SIGTERM or end of sources)
+parallel_cameras: true               # segment the two cameras on two threads
+
+sources:                             # `run` only (detect reads PNG directories from its options)
+  cam1: /dev/video0                  # V4L2 device (/dev/videoN or N), video file, PNG directory, or spool:DIR (renderer, live)
+  cam3: /dev/video1                  # same kinds as cam1
+  pair_tolerance_ms: 40              # [0, 1000] ms; cam1/cam3 frames further apart than this are not a pair
+  fps: 6.0                           # [0.1, 120] Hz; requested from cameras, assumed for sources without stamps
+
+panorama:                            # segmentation works in a low-res cylindrical panorama per camera
+  width_px: 720                      # [90, 4096] columns over 360° (0.5°/column)
+  step_deg: 0.5                      # [0.05, 5] deg of elevation per row
+  level: 2                           # [0, 4] pyrDown steps of the omni image before unwarping (2: 640×480)
+
+segmentation:                        # perception.md: ego-motion prediction + robust affine fit + median background
+  threshold: 4.0                     # [1, 50] normalised residual (robust σ units) above which a pixel moves
+  misregistration_px: 0.5            # [0, 5] panorama px; alignment tolerance in the normalisation (δ·|∇I|)
+  history_frames: 8                  # [3, 15] frames in the background stack
+  min_history: 3                     # [1, 15] (≤ history_frames) frames needed before any decision
+  close_px: 5                        # [1, 31] px; closing kernel (joins fragments of one object)
+  open_px: 3                         # [1, 31] px; opening kernel (removes specks)
+  min_area_px: 30                    # [1, 100000] panorama px; smallest region kept
+  valid_erode_px: 2                  # [0, 20] px kept away from the mirror ring's edges
+  motion_levels: 3                   # [1, 6] pyramid levels of the dominant-motion fit
+  motion_iterations: 4               # [1, 20] IRLS iterations per coarse level
+  motion_finest_iterations: 2        # [0, 20] IRLS iterations at full panorama resolution
+  tukey_c: 4.685                     # [1, 20] Tukey biweight constant (robust σ units)
+
+matching:                            # 1-omni ↔ 3-omni region matching
+  max_gap_deg: 2.0                   # [0.1, 10] deg; centroid rays must pass within this (epipolar constraint)
+  color_weight: 1.0                  # [0, 100] weight of the RGB-mean distance (pooled σ units)
+  area_weight: 0.5                   # [0, 100] weight of |log(solid angle ratio)|
+  max_cost: 6.0                      # [0.1, 1000] pairs costing more are not matched
+  min_depth_m: 0.2                   # [0.05, 100] m; nearer is not a plausible object
+  max_depth_m: 10.0                  # [0.1, 1000] m (> min_depth_m)
+
+stereo:
+  sigma_px: 0.5                      # [0.01, 10] px; pixel noise (1σ) behind sigma_depth_m
+
+tracking:
+  gate_deg: 15.0                     # [0.5, 45] deg around the predicted direction
+  depth_gate_rel: 0.5                # [0.05, 5] |Δdepth| ≤ this × depth to continue a track
+  velocity_alpha: 0.5                # [0.01, 1] low-pass of the angular velocity
+  coast_s: 0.2                       # [0, 10] s; a missed mover stays a target candidate this long
+  static_keep_s: 10.0                # [0, 600] s; a stopped object is remembered (as static) this long
+
+attention:                           # SPEC §3.6
+  w_near: 1.0                        # [0, 10] weight of nearness
+  w_motion: 0.5                      # [0, 10] weight of motion
+  near_m: 0.5                        # [0, 100] m; nearness 1 at or below
+  far_m: 5.0                         # [0.01, 100] m (> near_m); nearness 0 at or beyond
+  motion_ref_rad_s: 0.5              # [0.001, 100] rad/s of angular speed that scores 1
+  similar_margin_m: 0.3              # [0, 10] m; movers this close to the nearest one are "similar"
+  hysteresis_m: 0.15                 # [0, 10] m; extra margin before the current target loses its place
+  dwell_s: 1.5                       # [0.05, 60] s on one of several similar movers before alternating
+
+dds:                                 # `run`: DDS client of neck_controller (protocol/README.md)
   domain_id: 0                       # [0, 232] Cyclone DDS domain
+  reply_timeout_ms: 1000             # [10, 60000] ms; a request without reply is a failure (never resent blindly)
+  joint_state_max_age_ms: 200        # [1, 10000] ms; an older joint state is not used (then hold)
+  reconnect_period_ms: 1000          # [10, 60000] ms between attempts to (re)take control
+  home_on_start: true                # send HOME after ENABLE when the neck is not homed
+  disparity_near_rad: 0.1            # [0.001, 3.14] rad; disparity that counts as nearness 1 (roll term)
+
+recording:
+  detections_jsonl: ""               # path: per-frame detections and target (detect's JSON lines); "" = off
+  annotated_video: ""                # path (.avi, MJPG): panoramas with regions and target; "" = off

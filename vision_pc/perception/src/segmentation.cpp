@@ -315,6 +315,11 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     }
     if (config_.shadow_ncc > 0) suppress_illumination(seen_gray, background, mask_);
   }
+  cv::Mat ghosts;
+  if (config_.ghost_edge_ratio > 0 && cv::countNonZero(mask_) > 0) {
+    clean_mask(mask_, config_.close_px, config_.open_px);
+    ghosts = remove_ghosts(seen_gray, background, mask_);
+  }
   if (stats) stats->residual_ms += elapsed_ms(t0);
 
   t0 = std::chrono::steady_clock::now();
@@ -330,6 +335,13 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   } else {
     stored_mask = mask_.clone();
   }
+  if (!ghosts.empty() && cv::countNonZero(ghosts) > 0) {
+    // Absorb ghosts: where an object left, the background is what the camera sees now.
+    for (auto& entry : stack_) {
+      seen_gray.copyTo(entry.gray, ghosts);
+      entry.moving.setTo(0, ghosts);
+    }
+  }
   stack_.push_front({seen_gray, stored_mask});
   while (static_cast<int>(stack_.size()) > config_.history_frames) stack_.pop_back();
   last_gray_ = seen_gray;
@@ -337,6 +349,51 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   last_known_ = known_pose;
   if (stats) stats->regions_ms += elapsed_ms(t0);
   return regions;
+}
+
+cv::Mat MotionSegmenter::remove_ghosts(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const {
+  // A real mover has its outline in the current frame; a ghost (where a background object was) has
+  // it in the background instead. Compare gradient magnitude along each region's boundary.
+  cv::Mat b = background.clone();
+  b.setTo(0.f, b != b);
+  cv::Mat c = cur.clone();
+  c.setTo(0.f, c != c);
+  cv::Mat gcx, gcy, gbx, gby;
+  wrap_sobel(c, gcx, 1, 0, true);
+  wrap_sobel(c, gcy, 0, 1, true);
+  wrap_sobel(b, gbx, 1, 0, true);
+  wrap_sobel(b, gby, 0, 1, true);
+  cv::Mat labels;
+  const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
+  cv::Mat inner;
+  cv::erode(mask, inner, cv::getStructuringElement(cv::MORPH_RECT, {3, 3}));
+  std::vector<double> edge_cur(static_cast<std::size_t>(n), 0.0), edge_bg(static_cast<std::size_t>(n), 0.0);
+  for (int i = 0; i < mask.rows; ++i) {
+    const int* l = labels.ptr<int>(i);
+    const auto* in = inner.ptr<std::uint8_t>(i);
+    for (int j = 0; j < mask.cols; ++j) {
+      if (l[j] == 0 || in[j]) continue;
+      // Boundary pixel: sample just outside and inside, i.e. the 3×3 max of the gradient.
+      edge_cur[static_cast<std::size_t>(l[j])] += std::hypot(gcx.at<float>(i, j), gcy.at<float>(i, j));
+      edge_bg[static_cast<std::size_t>(l[j])] += std::hypot(gbx.at<float>(i, j), gby.at<float>(i, j));
+    }
+  }
+  std::vector<char> ghost(static_cast<std::size_t>(n), 0);
+  for (int k = 1; k < n; ++k)
+    ghost[static_cast<std::size_t>(k)] = edge_bg[static_cast<std::size_t>(k)] > config_.ghost_edge_ratio * edge_cur[static_cast<std::size_t>(k)];
+  cv::Mat out = cv::Mat::zeros(mask.size(), CV_8UC1);
+  for (int i = 0; i < mask.rows; ++i) {
+    const int* l = labels.ptr<int>(i);
+    auto* m = mask.ptr<std::uint8_t>(i);
+    auto* o = out.ptr<std::uint8_t>(i);
+    for (int j = 0; j < mask.cols; ++j)
+      if (l[j] && ghost[static_cast<std::size_t>(l[j])]) {
+        m[j] = 0;
+        o[j] = 255;
+      }
+  }
+  cv::dilate(out, out, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
+  return out;
 }
 
 void MotionSegmenter::suppress_illumination(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const {

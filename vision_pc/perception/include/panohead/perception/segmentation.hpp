@@ -13,7 +13,9 @@
 //      object joins the background after ≈ N/2 frames;
 //   5. normalised residual n = |cur − bg| / √(σ² + (δ·|∇I|)²) (misregistration of δ px leaves ≈ δ·|∇I|),
 //      moving where n > threshold; morphology, connected components (the 360° seam is joined).
-//   6. illumination, not motion: a flagged pixel whose 5×5 neighbourhood keeps its texture
+//   6. ghosts (an object that was background and left): its outline is in the background, not in
+//      frame t — removed and absorbed into the background at once;
+//   7. illumination, not motion: a flagged pixel whose 5×5 neighbourhood keeps its texture
 //      (normalised cross-correlation with the background ≥ shadow_ncc) while its brightness changed
 //      by a factor in [1/shadow_ratio_max, shadow_ratio_max] is a shadow or a local lighting change.
 #include <Eigen/Core>
@@ -44,6 +46,7 @@ struct SegmentationConfig {
   int moving_dilate_px = 2;       // moving mask dilation before it is excluded from the background
   double shadow_ncc = 0.85;       // texture kept above this NCC → illumination change (0 disables)
   double shadow_ratio_max = 3.0;  // brightness ratio range of an illumination change
+  double ghost_edge_ratio = 1.2;  // region outline stronger in the background than now → ghost (0 disables)
 };
 
 struct Region {
@@ -87,6 +90,7 @@ class MotionSegmenter {
 
  private:
   void suppress_illumination(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const;
+  cv::Mat remove_ghosts(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const;
 
   PanoramaSpec spec_;
   cv::Mat valid_;

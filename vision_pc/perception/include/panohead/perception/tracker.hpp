@@ -26,10 +26,10 @@ struct Track {
 };
 
 struct TrackerConfig {
-  double gate_rad = 0.14;        // association gate around the predicted direction (8°)
+  double gate_rad = 0.26;        // association gate around the predicted direction (15°)
   double depth_gate_rel = 0.5;   // and |Δdepth| ≤ this × depth
   double velocity_alpha = 0.5;   // low-pass of the angular velocity estimate, (0, 1]
-  double coast_s = 0.5;          // a mover missed for less than this is still "moving"
+  double coast_s = 0.2;          // a mover missed for less than this is still "moving"
   double static_keep_s = 10.0;   // a stopped object is remembered (as static) this long
 };
 
