@@ -141,6 +141,11 @@ def test_commands_move_the_neck_and_truth_matches_the_bus(sim, ctrl):
     assert t.joint_angle_rad[0] > 0.02, "positive voltage turns yaw positive"
     assert t.joint_angle_rad[1] > 0.02, "equal A/B voltages raise pitch"
     assert abs(t.joint_angle_rad[2]) < 0.005, "... without roll"
+    # The yaw motor turned several revolutions before its DRIVE_STATUS at step 101: the index is
+    # latched, at most one revolution (2000 counts) behind the count of the same step.
+    status = ctrl.decoded(STATUS[YAW])
+    assert status and status[-1]["index_valid"] == 1
+    assert 0 <= s16(yaw_counts[101] - status[-1]["index_latch"]) <= 2000
     for d in range(3):
         assert t.motors[d].drive_state == "enabled"
         assert t.motors[d].reported_counter == fb_counts(ctrl, d)[-1]
