@@ -51,6 +51,7 @@ int main(int argc, char** argv) {
       .option("clock", "MODE", "realtime (own 1 kHz clock) | lockstep (one step per SYNC frame)", "realtime")
       .option("modbus", "HOST:PORT", "Modbus TCP test-bench address, or 'off'", "127.0.0.1:15020")
       .flag("print-registers", "print the Modbus register map as JSON and exit")
+      .flag("check-config", "validate the configuration, print a summary and exit")
       .epilog("Exit codes: 0 stopped by SIGINT/SIGTERM, 2 bad usage / config / CAN interface / Modbus address.");
   sim::SimConfig cfg;
   bool lockstep = false;
@@ -76,6 +77,10 @@ int main(int argc, char** argv) {
     lockstep = clock == "lockstep";
     if (*cli.value("modbus") != "off") sim::parse_host_port(*cli.value("modbus"), modbus_host, modbus_port);
     cfg = sim::load_sim_config_file(*cli.value("config"));
+    if (cli.is_set("check-config")) {
+      std::cout << "sim_motor: " << *cli.value("config") << ": config ok (period " << cfg.plant.period_us << " us)\n";
+      return 0;
+    }
   } catch (const cli::UsageError& e) {
     std::cerr << "sim_motor: " << e.what() << " (see --help)\n";
     return 2;
