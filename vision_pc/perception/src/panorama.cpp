@@ -3,6 +3,7 @@
 #include <cmath>
 #include <numbers>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 namespace panohead::perception {
 
@@ -64,15 +65,38 @@ void unwarp(const cv::Mat& omni_full, const PanoramaMap& map, cv::Mat& panorama)
 void ego_warp_maps(const PanoramaSpec& spec, const Eigen::Matrix3d& r_rel, cv::Mat& mapx, cv::Mat& mapy) {
   mapx.create(spec.height_px, spec.width_px, CV_32FC1);
   mapy.create(spec.height_px, spec.width_px, CV_32FC1);
+  // A rotation about z (a pure yaw, or nothing) is a horizontal shift of the panorama.
+  if (std::fabs(r_rel(2, 2) - 1.0) < 1e-12) {
+    const double shift = std::atan2(r_rel(1, 0), r_rel(0, 0)) / spec.azimuth_step_rad();
+    for (int i = 0; i < spec.height_px; ++i) {
+      auto* mx = mapx.ptr<float>(i);
+      auto* my = mapy.ptr<float>(i);
+      for (int j = 0; j < spec.width_px; ++j) {
+        mx[j] = static_cast<float>(j + shift);
+        my[j] = static_cast<float>(i);
+      }
+    }
+    return;
+  }
+  std::vector<double> ca(static_cast<std::size_t>(spec.width_px)), sa(ca.size());
+  for (int j = 0; j < spec.width_px; ++j) {
+    const double a = spec.col_to_azimuth(j);
+    ca[static_cast<std::size_t>(j)] = std::cos(a);
+    sa[static_cast<std::size_t>(j)] = std::sin(a);
+  }
   for (int i = 0; i < spec.height_px; ++i) {
     auto* mx = mapx.ptr<float>(i);
     auto* my = mapy.ptr<float>(i);
+    const double e = spec.row_to_elevation(i), ce = std::cos(e), se = std::sin(e);
+    // d = R · (ce·ca, ce·sa, se): the se column is constant along the row.
+    const Eigen::Vector3d z_part = r_rel.col(2) * se;
+    const Eigen::Vector3d cx = r_rel.col(0) * ce, cy = r_rel.col(1) * ce;
     for (int j = 0; j < spec.width_px; ++j) {
-      const Eigen::Vector3d d = r_rel * spec.direction(j, i);
+      const Eigen::Vector3d d = cx * ca[static_cast<std::size_t>(j)] + cy * sa[static_cast<std::size_t>(j)] + z_part;
       const double a = std::atan2(d.y(), d.x());
-      const double e = std::atan2(d.z(), std::hypot(d.x(), d.y()));
+      const double el = std::atan2(d.z(), std::hypot(d.x(), d.y()));
       mx[j] = static_cast<float>(spec.azimuth_to_col(a));
-      my[j] = static_cast<float>(spec.elevation_to_row(e));
+      my[j] = static_cast<float>(spec.elevation_to_row(el));
     }
   }
 }
