@@ -6,8 +6,13 @@ max_runtime_s: 0                     # [0, 1e7] s; stop after this long (0 = unt
 parallel_cameras: true               # segment the two cameras on two threads
 
 sources:                             # `run` only (detect reads PNG directories from its options)
-  cam1: /dev/video0                  # V4L2 device (/dev/videoN or N), video file, PNG directory, or spool:DIR (renderer, live)
+  cam1: /dev/video0                  # PNG directory (paced at fps); V4L2 devices / video files: not supported by run yet
   cam3: /dev/video1                  # same kinds as cam1
+  spool: ""                          # path: renderer output dir to follow (docs/render.md, times.csv); "" = use cam1/cam3
+  stamps: source                     # source | arrival: frame time = the source's stamp (same clock as the neck, e.g.
+                                     #   lockstep) or CLOCK_MONOTONIC when the frame is read (renderer without lockstep)
+  drop_late: false                   # spool: several frames pending -> process only the newest (the others reported)
+  spool_poll_ms: 20                  # [1, 1000] ms between reads of times.csv (and the longest wait on DDS)
   pair_tolerance_ms: 40              # [0, 1000] ms; cam1/cam3 frames further apart than this are not a pair
   fps: 6.0                           # [0.1, 120] Hz; requested from cameras, assumed for sources without stamps
 
@@ -59,13 +64,20 @@ attention:                           # SPEC §3.6
   dwell_s: 1.5                       # [0.05, 60] s on one of several similar movers before alternating
 
 dds:                                 # `run`: DDS client of neck_controller (protocol/README.md)
-  domain_id: 0                       # [0, 232] Cyclone DDS domain
+  domain_id: 0                       # [0, 232] Cyclone DDS domain (CYCLONEDDS_URI selects the network config)
+  qos_file: ""                       # path to qos.xml; "" = PANOHEAD_QOS_FILE or the source tree's protocol/dds/qos.xml
   reply_timeout_ms: 1000             # [10, 60000] ms; a request without reply is a failure (never resent blindly)
-  joint_state_max_age_ms: 200        # [1, 10000] ms; an older joint state is not used (then hold)
-  reconnect_period_ms: 1000          # [10, 60000] ms between attempts to (re)take control
+  joint_state_max_age_ms: 200        # [1, 10000] ms; a joint state further than this from the image time is not
+                                     #   used: nothing is sent for that frame (the neck's stream deadline holds it)
+  reconnect_period_ms: 1000          # [10, 60000] ms; first retry after a failed/refused request (BUSY, timeout),
+                                     #   doubled on each further failure up to retry_max_ms
+  retry_max_ms: 5000                 # [10, 600000] ms (>= reconnect_period_ms); longest retry interval
+  server_lost_ms: 1000               # [100, 60000] ms; no joint state/status this long = neck controller gone
+  enable_on_start: true              # send ENABLE when the neck is DISABLED (also after a fault reset)
   home_on_start: true                # send HOME after ENABLE when the neck is not homed
-  disparity_near_rad: 0.1            # [0.001, 3.14] rad; disparity that counts as nearness 1 (roll term)
+  auto_reset_fault: false            # send RESET_FAULT when the neck reports FAULT (off: an operator resets it)
 
 recording:
-  detections_jsonl: ""               # path: per-frame detections and target (detect's JSON lines); "" = off
-  annotated_video: ""                # path (.avi, MJPG): panoramas with regions and target; "" = off
+  detections_jsonl: ""               # path: per frame detect's JSON object + stamp_ns, pose, gaze, sent, link,
+                                     #   times_ms (flushed every frame; --record overrides); "" = off
+  annotated_video: ""                # path (.avi, MJPG): 1-omni panorama, moving pixels red, target id; "" = off

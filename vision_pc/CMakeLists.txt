@@ -4,6 +4,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d c
 
 add_subdirectory(geometry)
 add_subdirectory(perception)
+add_subdirectory(client)
 
 add_executable(vision_pc src/main.cpp)
 target_include_directories(vision_pc PRIVATE src)

@@ -15,7 +15,7 @@ panohead_warnings(panohead_perception)
 
 add_library(panohead_perception_commands src/commands.cpp src/run_process.cpp)
 target_include_directories(panohead_perception_commands PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../src)
-target_link_libraries(panohead_perception_commands PUBLIC panohead_config panohead_perception PRIVATE opencv_imgcodecs)
+target_link_libraries(panohead_perception_commands PUBLIC panohead_config panohead_perception PRIVATE panohead_neck_client opencv_imgcodecs opencv_videoio)
 panohead_warnings(panohead_perception_commands)
 
 panohead_add_gtest(perception_test

@@ -1,9 +1,27 @@
 #include "run_process.hpp"
 
+#include <time.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <deque>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <sstream>
+#include <vector>
 
 #include "panohead/cli.hpp"
 #include "panohead/config.hpp"
+#include "panohead/geometry/rig.hpp"
+#include "panohead/perception/detect_io.hpp"
+#include "panohead/vision/gaze.hpp"
+#include "panohead/vision/neck_client.hpp"
 
 namespace panohead::vision {
 
@@ -16,15 +34,24 @@ VisionConfig read_vision_config(const std::string& path) {
   const auto src = root.section("sources");
   c.cam1 = src.text("cam1", c.cam1);
   c.cam3 = src.text("cam3", c.cam3);
+  c.spool = src.text("spool", c.spool);
+  c.stamps = src.text("stamps", c.stamps, {"source", "arrival"});
+  c.drop_late = src.boolean("drop_late", c.drop_late);
+  c.spool_poll_ms = src.number("spool_poll_ms", 1.0, 1000.0, c.spool_poll_ms);
   c.pair_tolerance_ms = src.number("pair_tolerance_ms", 0.0, 1000.0, c.pair_tolerance_ms);
   c.fps = src.number("fps", 0.1, 120.0, c.fps);
   const auto dds = root.section("dds");
   c.domain_id = static_cast<int>(dds.integer("domain_id", 0, 232, c.domain_id));
+  c.qos_file = dds.text("qos_file", c.qos_file);
   c.reply_timeout_ms = dds.number("reply_timeout_ms", 10.0, 60000.0, c.reply_timeout_ms);
   c.joint_state_max_age_ms = dds.number("joint_state_max_age_ms", 1.0, 10000.0, c.joint_state_max_age_ms);
   c.reconnect_period_ms = dds.number("reconnect_period_ms", 10.0, 60000.0, c.reconnect_period_ms);
+  c.retry_max_ms = dds.number("retry_max_ms", 10.0, 600000.0, c.retry_max_ms);
+  if (c.retry_max_ms < c.reconnect_period_ms) dds.fail("retry_max_ms", "must be >= reconnect_period_ms");
+  c.server_lost_ms = dds.number("server_lost_ms", 100.0, 60000.0, c.server_lost_ms);
+  c.enable_on_start = dds.boolean("enable_on_start", c.enable_on_start);
   c.home_on_start = dds.boolean("home_on_start", c.home_on_start);
-  c.k_disparity_near_rad = dds.number("disparity_near_rad", 0.001, 3.14, c.k_disparity_near_rad);
+  c.auto_reset_fault = dds.boolean("auto_reset_fault", c.auto_reset_fault);
   const auto rec = root.section("recording");
   c.record_jsonl = rec.text("detections_jsonl", c.record_jsonl);
   c.record_video = rec.text("annotated_video", c.record_video);
@@ -33,9 +60,287 @@ VisionConfig read_vision_config(const std::string& path) {
   return c;
 }
 
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop = true; }
+
+std::int64_t monotonic_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+void log_line(const std::string& msg) { std::cerr << "vision_pc: " << msg << std::endl; }
+
+// Renderer spool (docs/render.md): follows DIR/times.csv, the commit point of each frame; only
+// newline-terminated lines are taken, so every file of a listed frame is complete.
+class SpoolSource {
+ public:
+  explicit SpoolSource(std::string dir) : dir_(std::move(dir)) {}
+
+  // New complete frames since the last call (reports malformed lines and skips them).
+  std::vector<perception::FramePair> poll() {
+    std::vector<perception::FramePair> out;
+    const std::string path = dir_ + "/times.csv";
+    std::ifstream in(path, std::ios::binary);
+    if (!in) {
+      if (!waiting_logged_) log_line("spool: waiting for " + path);
+      waiting_logged_ = true;
+      return out;
+    }
+    in.seekg(static_cast<std::streamoff>(offset_));
+    std::string chunk((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::size_t start = 0;
+    for (std::size_t nl; (nl = chunk.find('\n', start)) != std::string::npos; start = nl + 1) {
+      std::string line = chunk.substr(start, nl - start);
+      if (!line.empty() && line.back() == '\r') line.pop_back();
+      ++line_no_;
+      if (line_no_ == 1) {
+        if (line != "frame,stamp_s") log_line("spool: " + path + " line 1: expected header 'frame,stamp_s', got '" + line + "'");
+        continue;
+      }
+      const auto comma = line.find(',');
+      double stamp_s = NAN;
+      if (comma != std::string::npos) {
+        try {
+          std::size_t used = 0;
+          stamp_s = std::stod(line.substr(comma + 1), &used);
+          if (used != line.size() - comma - 1) stamp_s = NAN;
+        } catch (const std::exception&) {
+          stamp_s = NAN;
+        }
+      }
+      if (comma == std::string::npos || comma == 0 || !std::isfinite(stamp_s) || stamp_s < 0) {
+        log_line("spool: " + path + " line " + std::to_string(line_no_) + ": malformed '" + line + "', skipped");
+        continue;
+      }
+      const std::string name = line.substr(0, comma);
+      out.push_back({name, dir_ + "/cam1/" + name + ".png", dir_ + "/cam3/" + name + ".png", std::llround(stamp_s * 1e9)});
+    }
+    offset_ += start;  // a partial last line is read again next time
+    return out;
+  }
+
+ private:
+  std::string dir_;
+  std::size_t offset_ = 0, line_no_ = 0;
+  bool waiting_logged_ = false;
+};
+
+struct Timings {
+  std::vector<double> read_ms, pipeline_ms, segment_ms, match_ms;
+  static double median(std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  }
+  std::string summary() const {
+    std::ostringstream o;
+    o.setf(std::ios::fixed);
+    o.precision(1);
+    o << "median ms per frame pair over " << read_ms.size() << ": decode " << median(read_ms) << ", pipeline "
+      << median(pipeline_ms) << " (segmentation wall " << median(segment_ms) << ", matching+tracking+attention "
+      << median(match_ms) << ")";
+    return o.str();
+  }
+};
+
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  std::ostringstream o;
+  o.precision(9);
+  o << v;
+  return o.str();
+}
+
+// The chosen track as a base-frame gaze target (nothing: no target, or no usable depth).
+std::optional<GazeOut> gaze_for(const geometry::Rig& rig, const perception::FrameResult& r, const perception::JointSample& head,
+                                std::int64_t stamp_ns) {
+  if (!r.target) return std::nullopt;
+  const auto it = std::find_if(r.tracks.begin(), r.tracks.end(), [&](const perception::Track& t) { return t.id == *r.target; });
+  if (it == r.tracks.end() || !(it->depth_m > 0) || !std::isfinite(it->depth_m)) return std::nullopt;
+  const BaseGaze g = rig_to_base_gaze(rig, head, it->azimuth_rad, it->elevation_rad, it->depth_m);
+  GazeOut out;
+  out.azimuth_rad = g.azimuth_rad;
+  out.elevation_rad = g.elevation_rad;
+  out.disparity_rad = g.disparity_rad;
+  // Confidence from the relative depth uncertainty: 1 when exact, 0 at σ ≥ depth.
+  out.confidence = std::isfinite(it->sigma_depth_m) ? std::clamp(1.0 - it->sigma_depth_m / it->depth_m, 0.0, 1.0) : 0.0;
+  out.image_stamp_ns = std::max<std::int64_t>(0, stamp_ns);
+  out.target_id = static_cast<std::uint32_t>(std::max(0, it->id));
+  return out;
+}
+
+struct RunOptions {
+  std::string config_path, record;
+  std::int64_t max_frames = 0;
+};
+
+int run_loop(const VisionConfig& cfg, const RunOptions& opt) {
+  const geometry::Rig rig = geometry::load_rig(cfg.calib_file);
+  // Sources: the renderer's spool, or two PNG directories paced at `fps` like a camera.
+  std::optional<SpoolSource> spool;
+  std::deque<perception::FramePair> pending;
+  bool sequence = false;
+  if (!cfg.spool.empty()) {
+    spool.emplace(cfg.spool);
+  } else if (std::filesystem::is_directory(cfg.cam1) && std::filesystem::is_directory(cfg.cam3)) {
+    auto plan = perception::plan_sequence(cfg.cam1, cfg.cam3, cfg.fps);
+    for (const auto& p : plan.problems) log_line("sources: " + p);
+    pending.assign(plan.pairs.begin(), plan.pairs.end());
+    sequence = true;
+    log_line("sources: image sequence, " + std::to_string(pending.size()) + " frame pairs (times: " + plan.times_source + ")");
+  } else {
+    log_line("sources: cam1 '" + cfg.cam1 + "' / cam3 '" + cfg.cam3 +
+             "': run reads a renderer spool (sources.spool / --spool) or two PNG directories; V4L2 devices and video files are not supported by run yet");
+    return 2;
+  }
+  std::ofstream record;
+  const std::string record_path = opt.record.empty() ? cfg.record_jsonl : opt.record;
+  if (!record_path.empty()) {
+    record.open(record_path, std::ios::trunc);
+    if (!record) {
+      log_line("cannot write the recording " + record_path);
+      return 2;
+    }
+  }
+
+  NeckClientConfig ncfg;
+  ncfg.domain_id = static_cast<std::uint32_t>(cfg.domain_id);
+  ncfg.qos_file = cfg.qos_file;
+  ncfg.reply_timeout_ns = std::llround(cfg.reply_timeout_ms * 1e6);
+  ncfg.retry_initial_ns = std::llround(cfg.reconnect_period_ms * 1e6);
+  ncfg.retry_max_ns = std::llround(cfg.retry_max_ms * 1e6);
+  ncfg.joint_state_max_age_ns = std::llround(cfg.joint_state_max_age_ms * 1e6);
+  ncfg.server_lost_ns = std::llround(cfg.server_lost_ms * 1e6);
+  ncfg.enable_on_start = cfg.enable_on_start;
+  ncfg.home_on_start = cfg.home_on_start;
+  ncfg.auto_reset_fault = cfg.auto_reset_fault;
+  NeckClient client(ncfg, log_line, monotonic_ns);
+  log_line("DDS client " + client.client_id_text() + " on domain " + std::to_string(cfg.domain_id) + ", waiting for the neck controller");
+
+  perception::Pipeline pipeline(rig, cfg.pipeline);
+  cv::VideoWriter video;
+  bool video_on = !cfg.record_video.empty();
+  Timings timings;
+  std::int64_t frames = 0, skipped = 0, sent = 0, no_pose = 0;
+  const std::int64_t start_ns = monotonic_ns(), frame_period_ns = std::llround(1e9 / cfg.fps);
+  std::int64_t next_frame_ns = start_ns;
+  const std::int64_t poll_ns = std::llround(cfg.spool_poll_ms * 1e6);
+  std::string stop_reason = "signal";
+  for (;;) {
+    if (g_stop) break;
+    const std::int64_t now = monotonic_ns();
+    if (cfg.max_runtime_s > 0 && now - start_ns >= std::llround(cfg.max_runtime_s * 1e9)) {
+      stop_reason = "max_runtime_s";
+      break;
+    }
+    if (opt.max_frames > 0 && frames + skipped >= opt.max_frames) {
+      stop_reason = "--max-frames";
+      break;
+    }
+    if (sequence && pending.empty()) {
+      stop_reason = "end of the image sequence";
+      break;
+    }
+    client.poll(sequence ? std::clamp<std::int64_t>(next_frame_ns - now, 0, poll_ns) : (pending.empty() ? poll_ns : 0));
+    if (spool)
+      for (auto& f : spool->poll()) pending.push_back(std::move(f));
+    if (pending.empty() || (sequence && monotonic_ns() < next_frame_ns)) continue;
+    if (spool && cfg.drop_late && pending.size() > 1) {
+      log_line("spool: " + std::to_string(pending.size() - 1) + " late frame(s) skipped, up to " + pending[pending.size() - 2].name);
+      skipped += static_cast<std::int64_t>(pending.size() - 1);
+      pending.erase(pending.begin(), pending.end() - 1);
+    }
+    const perception::FramePair fp = pending.front();
+    pending.pop_front();
+    next_frame_ns += frame_period_ns;
+    const std::int64_t arrival_ns = monotonic_ns();
+    const cv::Mat img1 = cv::imread(fp.path1, cv::IMREAD_COLOR), img3 = cv::imread(fp.path3, cv::IMREAD_COLOR);
+    const double read_ms = static_cast<double>(monotonic_ns() - arrival_ns) * 1e-6;
+    if (img1.empty() || img3.empty()) {
+      log_line("frame " + fp.name + ": cannot decode " + (img1.empty() ? fp.path1 : fp.path3) + ", skipped");
+      ++skipped;
+      continue;
+    }
+    const std::int64_t stamp_ns = cfg.stamps == "arrival" ? arrival_ns : fp.stamp_ns;
+    const std::optional<perception::JointSample> pose = client.pose_at(stamp_ns);
+    perception::FrameResult r;
+    try {
+      r = pipeline.process(img1, img3, stamp_ns, pose);
+    } catch (const std::invalid_argument& e) {
+      log_line("frame " + fp.name + ": " + e.what() + ", skipped");
+      ++skipped;
+      continue;
+    }
+    ++frames;
+    timings.read_ms.push_back(read_ms);
+    timings.pipeline_ms.push_back(r.times.total_ms);
+    timings.segment_ms.push_back(r.times.segment_wall_ms);
+    timings.match_ms.push_back(r.times.match_ms + r.times.track_ms);
+    // Without a fresh head pose the camera angles cannot be put in the base frame: send nothing
+    // (the neck's stream deadline then holds it), never a guess.
+    std::optional<GazeOut> gaze;
+    bool wrote = false;
+    if (pose) {
+      gaze = gaze_for(rig, r, *pose, stamp_ns);
+      wrote = client.stream_gaze(gaze);
+      sent += wrote ? 1 : 0;
+    } else {
+      ++no_pose;
+      if (client.state() == LinkState::streaming) log_line("frame " + fp.name + ": no joint state within joint_state_max_age_ms of the image time; nothing sent");
+    }
+    if (record.is_open()) {
+      std::ostringstream obj;
+      perception::write_frame_json(obj, fp.name, r);
+      std::string line = obj.str();
+      line.pop_back();  // reopen the object to append the process's fields
+      std::ostringstream o;
+      o << line << ", \"stamp_ns\": " << stamp_ns << ", \"pose\": ";
+      if (pose) o << "{\"yaw_rad\": " << json_number(pose->yaw_rad) << ", \"pitch_rad\": " << json_number(pose->pitch_rad) << ", \"roll_rad\": " << json_number(pose->roll_rad) << "}";
+      else o << "null";
+      o << ", \"gaze\": ";
+      if (gaze) o << "{\"azimuth_rad\": " << json_number(gaze->azimuth_rad) << ", \"elevation_rad\": " << json_number(gaze->elevation_rad) << ", \"disparity_rad\": " << json_number(gaze->disparity_rad) << ", \"confidence\": " << json_number(gaze->confidence) << ", \"target_id\": " << gaze->target_id << "}";
+      else o << "null";
+      o << ", \"sent\": " << (wrote ? "true" : "false") << ", \"link\": \"" << to_string(client.state()) << "\", \"times_ms\": {\"decode\": " << json_number(read_ms)
+        << ", \"pipeline\": " << json_number(r.times.total_ms) << ", \"segmentation\": " << json_number(r.times.segment_wall_ms) << ", \"matching\": " << json_number(r.times.match_ms + r.times.track_ms) << "}}\n";
+      record << o.str();
+      record.flush();
+    }
+    if (video_on) {
+      cv::Mat view = pipeline.last_panorama(0).clone();
+      view.setTo(cv::Scalar(0, 0, 255), pipeline.last_mask(0));
+      if (!video.isOpened() && !video.open(cfg.record_video, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), cfg.fps, view.size())) {
+        log_line("cannot write the annotated video " + cfg.record_video + "; video recording off");
+        video_on = false;
+      } else {
+        cv::putText(view, fp.name + (gaze ? " target " + std::to_string(gaze->target_id) : " no target"), {4, 14}, cv::FONT_HERSHEY_SIMPLEX, 0.4, {0, 255, 0});
+        video.write(view);
+      }
+    }
+    if (frames % 10 == 0) log_line(timings.summary());
+  }
+  log_line("stopped (" + stop_reason + "): " + std::to_string(frames) + " frames processed, " + std::to_string(skipped) + " skipped, " +
+           std::to_string(no_pose) + " without a head pose, " + std::to_string(sent) + " gaze samples sent; " + timings.summary());
+  const auto& c = client.counters();
+  log_line("DDS: " + std::to_string(c.control_taken) + " control takes, " + std::to_string(c.requests) + " requests, " +
+           std::to_string(c.timeouts) + " timeouts, " + std::to_string(c.busy) + " BUSY, " + std::to_string(c.joint_states) + " joint states received");
+  return 0;
+}
+
+}  // namespace
+
 int run_process(int argc, char** argv) {
   cli::Parser cli("vision_pc run", "The vision process: cameras in, gaze targets out over DDS.");
-  cli.option("config", "FILE", "YAML configuration (SPEC §7)", "config/vision_pc.yaml");
+  cli.option("config", "FILE", "YAML configuration (config/vision_pc.yaml documents every key)", "config/vision_pc.yaml")
+      .flag("check-config", "validate the configuration, print 'config ok' and exit")
+      .option("spool", "DIR", "renderer output directory to follow (overrides sources.spool/cam1/cam3)")
+      .option("record", "FILE.jsonl", "per-frame detections, target and sent gaze (overrides recording.detections_jsonl)")
+      .option("dds-domain", "N", "DDS domain (overrides dds.domain_id)")
+      .option("max-frames", "N", "stop after N frames (0 = no limit)", "0")
+      .epilog("Stops on SIGINT/SIGTERM, after max_runtime_s, after --max-frames, or at the end of an image sequence;\n"
+              "releases control of the neck on the way out.");
   try {
     cli.parse(argc, argv);
     if (cli.help_requested()) {
@@ -46,16 +351,50 @@ int run_process(int argc, char** argv) {
       cli::print_version(std::cout, "vision_pc");
       return 0;
     }
-    const auto cfg = read_vision_config(*cli.value("config"));
-    std::cout << "vision_pc: config " << *cli.value("config") << " ok (calib " << cfg.calib_file << ", DDS domain "
-              << cfg.domain_id << ")\n";
-    return 0;
+    const std::string path = *cli.value("config");
+    VisionConfig cfg = read_vision_config(path);
+    auto integer = [&](const char* name, long lo, long hi) -> std::optional<long> {
+      const auto v = cli.value(name);
+      if (!v) return std::nullopt;
+      std::size_t used = 0;
+      long n = 0;
+      try {
+        n = std::stol(*v, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != v->size() || v->empty() || n < lo || n > hi)
+        throw cli::UsageError("--" + std::string(name) + " '" + *v + "': expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+      return n;
+    };
+    if (auto d = integer("dds-domain", 0, 232)) cfg.domain_id = static_cast<int>(*d);
+    if (auto s = cli.value("spool")) cfg.spool = *s;
+    RunOptions opt;
+    opt.config_path = path;
+    opt.record = cli.value_or("record", "");
+    opt.max_frames = *integer("max-frames", 0, 1'000'000'000);
+    if (cli.is_set("check-config")) {
+      std::cout << "vision_pc: " << path << ": config ok (calib " << cfg.calib_file << ", DDS domain " << cfg.domain_id << ")" << std::endl;
+      return 0;
+    }
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    return run_loop(cfg, opt);
   } catch (const cli::UsageError& e) {
-    std::cerr << "vision_pc: " << e.what() << "\n";
+    std::cerr << "vision_pc run: " << e.what() << " (see vision_pc run --help)\n";
     return 2;
   } catch (const config::ConfigError& e) {
     std::cerr << "vision_pc: config error: " << e.what() << "\n";
     return 2;
+  } catch (const geometry::RigError& e) {
+    std::cerr << "vision_pc: calibration error: " << e.what() << "\n";
+    return 2;
+  } catch (const ClientError& e) {
+    std::cerr << "vision_pc: DDS error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "vision_pc: " << e.what() << "\n";
+    return 1;
   }
 }
 

@@ -11,15 +11,23 @@ struct VisionConfig {
   perception::PipelineConfig pipeline;
   // sources
   std::string cam1 = "/dev/video0", cam3 = "/dev/video1";
+  std::string spool;               // renderer output directory (docs/render.md); overrides cam1/cam3
+  std::string stamps = "source";   // "source": the frames' own stamps; "arrival": CLOCK_MONOTONIC when read
+  bool drop_late = false;          // spool: when several frames are pending, process only the newest
+  double spool_poll_ms = 20.0;
   double pair_tolerance_ms = 40.0;
   double fps = 6.0;
   // DDS client
   int domain_id = 0;
+  std::string qos_file;
   double reply_timeout_ms = 1000.0;
   double joint_state_max_age_ms = 200.0;
   double reconnect_period_ms = 1000.0;
+  double retry_max_ms = 5000.0;
+  double server_lost_ms = 1000.0;
+  bool enable_on_start = true;
   bool home_on_start = true;
-  double k_disparity_near_rad = 0.1;  // disparity mapped to nearness 1 (SPEC §1 roll term)
+  bool auto_reset_fault = false;
   // recording
   std::string record_jsonl;
   std::string record_video;
