@@ -6,8 +6,9 @@ over DDS (hil.client), reaction timing in steps read off the wire (candump of vc
 
 Lockstep: neck_controller sends DRIVE_CMD(n) + SYNC(n), sim_motor integrates one 1 ms step and
 answers DRIVE_FB(n); so every number here is in steps (= ms of simulated time) whatever the speed
-of the (emulated, ~50 steps/s) VM. One rig serves the whole module, in the order written: homing,
-step responses, tracking, then the faults (those that lose the position come last).
+of the (emulated, ~20-50 steps/s) VM. One rig serves the whole module, in the order written: homing,
+step responses, then the faults (those that lose the position come last). Sine/gaze tracking is
+measured in real time on the host (test_tracking.py): a Python stream cannot be paced per step.
 Homing uses 57 deg/s search speed and 20 deg yaw search travel (config/neck_controller.yaml: 17.2, 9.2)
 only to need fewer steps.
 """
@@ -24,8 +25,9 @@ import yaml
 
 from hil import testing
 from hil.client import testing as ct
-from hil.client.client import REQUEST_KINDS, Client, gaze_target, joint_target, mode_name
+from hil.client.client import REQUEST_KINDS, Client, joint_target, mode_name
 from hil.protocol import can as pc
+from hil.protocol import dds as hil_dds
 from hil.testbench.process import SimMotor
 
 from neck_process import NeckProcess
@@ -38,6 +40,7 @@ CPR = 2000
 RATIO = (60.0, 138.0, 138.0)
 COUNTS_PER_RAD = [CPR * n / (2 * math.pi) for n in RATIO]  # joint rad -> motor counts (pitch/roll via the differential: per motor)
 FB_IDS = [pc.DRIVE_FB_BASE + n for n in (1, 2, 3)]
+WALL_LIMIT_S = 300.0  # a step-budgeted loop fails instead of hanging if the lockstep stops
 
 
 def _config(tmp_path) -> str:
@@ -50,11 +53,28 @@ def _config(tmp_path) -> str:
     return str(path)
 
 
+def _lockstep_qos(tmp_path) -> str:
+    """qos.xml with wall-clock watchdogs stretched (liveliness 1 s -> 120 s, gaze deadline 0.5 s ->
+    60 s): in lockstep on an emulated VM 1 s of wall time is ~30 simulated steps, so the wall-clock
+    DDS watchdogs would fire on a healthy client. They are tested in real time on the host
+    (hil/scripts/conformance/ownership.yaml); the step-based gaze watchdog stays as configured."""
+    text = (testing.REPO / "protocol" / "dds" / "qos.xml").read_text()
+    text = text.replace("<lease_duration><sec>1</sec>", "<lease_duration><sec>120</sec>")
+    text = text.replace("<period><sec>0</sec><nanosec>500000000</nanosec></period>", "<period><sec>60</sec><nanosec>0</nanosec></period>")
+    path = tmp_path / "qos_lockstep.xml"
+    path.write_text(text)
+    return str(path)
+
+
 class Rig:
     def __init__(self, tmp_path):
         self.domain = ct.random_domain()
-        self.env = ct.dds_env()
+        qos = _lockstep_qos(tmp_path)
+        self.env = ct.dds_env(PANOHEAD_QOS_FILE=qos)
+        self._saved_env = {k: os.environ.get(k) for k in ("CYCLONEDDS_URI", "PANOHEAD_QOS_FILE")}
         os.environ["CYCLONEDDS_URI"] = self.env["CYCLONEDDS_URI"]
+        os.environ["PANOHEAD_QOS_FILE"] = qos
+        hil_dds._profiles = None  # hil.protocol.dds caches the default file's profiles
         self.sim = SimMotor(clock="lockstep", can="vcan0").start()
         self.tb = self.sim.bench()
         self.neck = NeckProcess(["--config", _config(tmp_path), "--backend", "can", "--can", "vcan0",
@@ -67,6 +87,12 @@ class Rig:
         self.client.close()
         rc = self.neck.stop()
         self.sim.stop()
+        for k, v in self._saved_env.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+        hil_dds._profiles = None
         assert rc == 0, f"neck_controller exit {rc}:\n{self.neck.output}"
 
     def request(self, name, expect="OK", timeout_s=10.0, **kw):
@@ -172,6 +198,9 @@ def test_homing_then_ready(rig):
 
 
 def _step_response(rig, joint, size_rad, budget_steps):
+    """Overshoot from ground truth (Modbus); settling and steady state in encoder counts from the
+    controller's joint state (DDS, stamp = step x 1 ms in lockstep). Ground truth also carries the
+    gears' compliance and backlash (~0.1 deg), so its final error is reported, not held to 2 counts."""
     target = [0.0, 0.0, 0.0]
     target[joint] = size_rad
     truth_before = rig.tb.truth()
@@ -179,12 +208,14 @@ def _step_response(rig, joint, size_rad, budget_steps):
     offsets = [truth_before.motors[m].encoder_count - js0.motors[m].encoder_count for m in range(3)]
     s0 = truth_before.step
     rig.request("joint_target", joint=joint_target(position_rad=target))
-    peak, samples = -1e9, []
+    peak, measured = -1e9, {}
+    wall_deadline = time.monotonic() + WALL_LIMIT_S
     while True:
+        assert time.monotonic() < wall_deadline, f"lockstep stalled at step {rig.sim_step()} (neck alive: {rig.neck.alive()})"
         t = rig.tb.truth()
-        q = t.joint_angle_rad[joint]
-        peak = max(peak, q * math.copysign(1, size_rad))
-        samples.append((t.step - s0, q))
+        peak = max(peak, t.joint_angle_rad[joint] * math.copysign(1, size_rad))
+        js = rig.joint_state()
+        measured[js.stamp_ns // 1_000_000 - s0] = js.joints[joint].position_rad
         if t.step - s0 > budget_steps:
             break
     js = rig.joint_state()
@@ -192,15 +223,17 @@ def _step_response(rig, joint, size_rad, budget_steps):
     overshoot = max(0.0, peak - abs(size_rad)) / abs(size_rad)
     err_counts = abs(js.joints[joint].position_rad - size_rad) * COUNTS_PER_RAD[joint]
     truth_err = abs(t_end.joint_angle_rad[joint] - size_rad)
-    # settled (ground truth within 0.2 % of the step) from this step on:
-    band = 0.002 * abs(size_rad)
-    settle = next((k for k, (st, _) in enumerate(samples) if all(abs(q - size_rad) <= band for _, q in samples[k:])), None)
+    band = 2.0 / COUNTS_PER_RAD[joint]  # 2 encoder counts
+    samples = sorted(measured.items())
+    settle = next((k for k in range(len(samples)) if all(abs(q - size_rad) <= band for _, q in samples[k:])), None)
     settle_step = samples[settle][0] if settle is not None else None
-    print(f"step {JOINTS[joint]} {math.degrees(size_rad):.0f} deg: overshoot {overshoot * 100:.3f} % (truth), settled (0.2 %) "
-          f"after {settle_step} steps, steady-state {err_counts:.2f} counts (DDS), truth error {math.degrees(truth_err):.4f} deg")
+    print(f"step {JOINTS[joint]} {math.degrees(size_rad):.0f} deg: overshoot {overshoot * 100:.3f} % (truth), settled (2 counts, DDS) "
+          f"after {settle_step} steps, steady-state {err_counts:.2f} counts (DDS), truth error {math.degrees(truth_err):.4f} deg "
+          f"({len(samples)} joint-state samples)")
     assert overshoot <= 0.02
     assert err_counts <= 2.0
-    assert settle_step is not None, "never settled within the budget"
+    assert settle_step is not None and settle_step < budget_steps, "never settled within the budget"
+    assert truth_err < math.radians(0.3)
     # The controller's encoder reading stayed consistent with the plant's true count (none lost).
     for m in range(3):
         assert abs(t_end.motors[m].encoder_count - js.motors[m].encoder_count - offsets[m]) <= 2
@@ -208,48 +241,30 @@ def _step_response(rig, joint, size_rad, budget_steps):
 
 
 def test_step_pitch_10deg(rig):
-    _step_response(rig, 1, math.radians(10), 900)
+    _step_response(rig, 1, math.radians(10), 600)
 
 
 def _back_to_zero(rig, budget_steps=1500):
     rig.request("joint_target", joint=joint_target(position_rad=[0, 0, 0]))
     s0 = rig.sim_step()
+    wall_deadline = time.monotonic() + WALL_LIMIT_S
     while True:
+        assert time.monotonic() < wall_deadline, f"lockstep stalled at step {rig.sim_step()} (neck alive: {rig.neck.alive()})"
         t = rig.tb.truth()
-        if t.step - s0 > 200 and all(abs(a) < 2e-3 for a in t.joint_angle_rad):
+        js = rig.joint_state()
+        if t.step - s0 > 200 and all(abs(j.position_rad) < 2e-4 for j in js.joints):
             return
-        assert t.step - s0 < budget_steps, f"not back at zero: {t.joint_angle_rad}"
+        assert t.step - s0 < budget_steps, f"not back at zero: {[j.position_rad for j in js.joints]}"
 
 
 def test_step_roll_10deg(rig):
     _back_to_zero(rig)
-    _step_response(rig, 2, math.radians(10), 900)
+    _step_response(rig, 2, math.radians(10), 600)
 
 
 def test_step_yaw_60deg(rig):
     _back_to_zero(rig)
-    _step_response(rig, 0, math.radians(60), 1300)
-
-
-def test_gaze_tracking_error_reported(rig):
-    """Gaze targets on a sine in azimuth (0.3 rad, 1 Hz of simulated time): RMS and max
-    tracking error from ground truth against the commanded gaze (reported; bounded loosely)."""
-    s0 = rig.sim_step()
-    errs = []
-    while True:
-        t = rig.tb.truth()
-        k = t.step - s0
-        if k > 1500:
-            break
-        az = 0.3 * math.sin(2 * math.pi * k / 1000.0)
-        rig.client.stream_gaze(gaze_target(azimuth_rad=az))
-        if k > 500:  # after the start transient
-            errs.append(t.joint_angle_rad[0] - 0.3 * math.sin(2 * math.pi * (k - 1) / 1000.0))
-    rms = math.sqrt(sum(e * e for e in errs) / len(errs))
-    print(f"gaze sine tracking (0.3 rad, 1 Hz, per-sample targets): rms {math.degrees(rms):.3f} deg, "
-          f"max {math.degrees(max(abs(e) for e in errs)):.3f} deg over {len(errs)} samples")
-    assert rms < math.radians(5)
-    rig.request("stop")
+    _step_response(rig, 0, math.radians(60), 1000)
 
 
 def _recover(rig, rehome=False):
@@ -310,21 +325,6 @@ def test_estop_modbus_line(rig):
     _recover(rig)
 
 
-def test_corrupt_frames_beyond_budget_fault(rig):
-    wire = Wire(rig.db)
-    try:
-        rig.tb.inject("mota", corrupt_permille=1000)
-        st = rig.status(mode="FAULT")
-    finally:
-        steps = wire.stop().steps()
-    texts = [f.text for f in st.faults]
-    print(f"corrupt frames: faults {texts}")
-    assert any("A" in t for t in texts)
-    off = first(steps, outputs_off)
-    assert off is not None
-    _recover(rig)
-
-
 def test_stall_faults(rig):
     rig.tb.inject("mota", stall=True)
     rig.request("joint_target", joint=joint_target(position_rad=[0, math.radians(10), 0]))
@@ -334,6 +334,23 @@ def test_stall_faults(rig):
     assert texts
     t = rig.tb.truth()
     assert abs(t.joint_angle_rad[1]) < math.radians(11)
+    _recover(rig)
+
+
+def test_corrupt_frames_beyond_budget_fault(rig):
+    wire = Wire(rig.db)
+    try:
+        rig.tb.inject("mota", corrupt_permille=1000)
+        st = rig.status(mode="FAULT")
+    finally:
+        steps = wire.stop().steps()
+    texts = [f.text for f in st.faults]
+    # Every frame corrupt: discarded frames are missing feedback, so the 3-cycle timeout usually
+    # fires before the error budget (10 frames); either names drive A. Both lose the position.
+    print(f"corrupt frames: faults {texts}")
+    assert any(t.startswith("drive A") for t in texts)
+    off = first(steps, outputs_off)
+    assert off is not None
     _recover(rig)
 
 
