@@ -3,8 +3,10 @@
 #include "panohead/vision/neck_client.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cstring>
 #include <map>
+#include <mutex>
 #include <random>
 #include <sstream>
 #include <vector>
@@ -86,7 +88,11 @@ struct NeckClient::Impl {
   std::array<std::uint8_t, 16> id{};
   std::uint32_t seq = 0;
   dds_entity_t participant = 0, w_req = 0, r_rep = 0, w_gaze = 0, r_js = 0, r_st = 0, ws = 0;
+  mutable std::mutex track_mutex;  // track and listener_error: shared with the joint-state listener
   perception::JointTrack track;
+  std::string listener_error;
+  std::atomic<std::int64_t> last_js_rx_ns{0};
+  std::atomic<std::uint64_t> joint_states{0};
   std::map<std::uint32_t, ReplyInfo> replies;
   std::optional<StatusInfo> status;
   bool status_fresh = false;  // a status arrived after our last request
@@ -121,10 +127,15 @@ struct NeckClient::Impl {
     w_req = check(dds_create_writer(participant, t_req, q_req.get(), nullptr), "dds_create_writer(request)");
     r_rep = check(dds_create_reader(participant, t_rep, q_rep.get(), nullptr), "dds_create_reader(reply)");
     w_gaze = check(dds_create_writer(participant, t_gaze, q_gaze.get(), nullptr), "dds_create_writer(gaze)");
-    r_js = check(dds_create_reader(participant, t_js, q_js.get(), nullptr), "dds_create_reader(joint_state)");
+    dds_listener_t* listener = dds_create_listener(this);
+    if (listener == nullptr) throw ClientError("dds_create_listener failed");
+    dds_lset_data_available(listener, &Impl::on_joint_state);
+    r_js = dds_create_reader(participant, t_js, q_js.get(), listener);
+    dds_delete_listener(listener);  // the reader keeps its own copy
+    check(r_js, "dds_create_reader(joint_state)");
     r_st = check(dds_create_reader(participant, t_st, q_st.get(), nullptr), "dds_create_reader(status)");
     ws = check(dds_create_waitset(participant), "dds_create_waitset");
-    for (dds_entity_t r : {r_rep, r_js, r_st}) {
+    for (dds_entity_t r : {r_rep, r_st}) {
       const dds_entity_t rc = check(dds_create_readcondition(r, DDS_ANY_STATE), "dds_create_readcondition");
       check(dds_waitset_attach(ws, rc, static_cast<dds_attach_t>(rc)), "dds_waitset_attach");
     }
@@ -157,21 +168,6 @@ struct NeckClient::Impl {
       check(dds_return_loan(r_rep, samples, n), "dds_return_loan(reply)");
     }
     for (;;) {
-      const dds_return_t n = check(dds_take(r_js, samples, infos, kMax, kMax), "dds_take(joint_state)");
-      if (n == 0) break;
-      for (int i = 0; i < n; ++i) {
-        if (!infos[i].valid_data) continue;
-        const auto& js = *static_cast<const panohead_JointState*>(samples[i]);
-        ++counters.joint_states;
-        last_rx_ns = clock();
-        // JointTrack::add refuses out-of-order and non-finite samples (bad server data never used).
-        if (track.add({js.stamp_ns, js.joints[0].position_rad, js.joints[1].position_rad, js.joints[2].position_rad}) &&
-            counters.joint_states % 64 == 0)
-          track.trim_before(js.stamp_ns - 2'000'000'000);
-      }
-      check(dds_return_loan(r_js, samples, n), "dds_return_loan(joint_state)");
-    }
-    for (;;) {
       const dds_return_t n = check(dds_take(r_st, samples, infos, kMax, kMax), "dds_take(status)");
       if (n == 0) break;
       for (int i = 0; i < n; ++i) {
@@ -194,6 +190,41 @@ struct NeckClient::Impl {
         status_fresh = true;
       }
       check(dds_return_loan(r_st, samples, n), "dds_return_loan(status)");
+    }
+  }
+
+  // Cyclone receive thread: never throws (a failure is reported by the next poll()).
+  static void on_joint_state(dds_entity_t reader, void* arg) {
+    auto* self = static_cast<Impl*>(arg);
+    constexpr int kMax = 16;
+    void* samples[kMax] = {};
+    dds_sample_info_t infos[kMax];
+    for (;;) {
+      const dds_return_t n = dds_take(reader, samples, infos, kMax, kMax);
+      if (n < 0) {
+        std::lock_guard lock(self->track_mutex);
+        self->listener_error = std::string("dds_take(joint_state) failed: ") + dds_strretcode(n);
+        return;
+      }
+      if (n == 0) return;
+      {
+        std::lock_guard lock(self->track_mutex);
+        for (int i = 0; i < n; ++i) {
+          if (!infos[i].valid_data) continue;
+          const auto& js = *static_cast<const panohead_JointState*>(samples[i]);
+          // JointTrack::add refuses out-of-order and non-finite samples (bad server data never used).
+          const std::uint64_t count = ++self->joint_states;
+          if (self->track.add({js.stamp_ns, js.joints[0].position_rad, js.joints[1].position_rad, js.joints[2].position_rad}) &&
+              count % 64 == 0)
+            self->track.trim_before(js.stamp_ns - 2'000'000'000);
+        }
+      }
+      self->last_js_rx_ns = self->clock();
+      if (const dds_return_t rc = dds_return_loan(reader, samples, n); rc < 0) {
+        std::lock_guard lock(self->track_mutex);
+        self->listener_error = std::string("dds_return_loan(joint_state) failed: ") + dds_strretcode(rc);
+        return;
+      }
     }
   }
 
@@ -245,7 +276,7 @@ struct NeckClient::Impl {
   bool server_present(std::int64_t now) const {
     dds_publication_matched_status_t m{};
     check(dds_get_publication_matched_status(w_req, &m), "dds_get_publication_matched_status");
-    return m.current_count > 0 && status && now - last_rx_ns < cfg.server_lost_ns;
+    return m.current_count > 0 && status && now - std::max(last_rx_ns, last_js_rx_ns.load()) < cfg.server_lost_ns;
   }
 
   void set_state(LinkState s) { state = s; }
@@ -367,16 +398,23 @@ NeckClient::~NeckClient() {
   } catch (const std::exception& e) {
     impl_->log(std::string("release on exit failed: ") + e.what());
   }
-  dds_delete(impl_->participant);
+  dds_delete(impl_->participant);  // also waits for a running listener callback
 }
 
 void NeckClient::poll(std::int64_t wait_ns) {
+  {
+    std::lock_guard lock(impl_->track_mutex);
+    if (!impl_->listener_error.empty()) throw ClientError(impl_->listener_error);
+  }
   impl_->wait(wait_ns);
   impl_->drain();
   impl_->step();
 }
 
-std::optional<perception::JointSample> NeckClient::pose_at(std::int64_t stamp_ns) const { return impl_->track.at(stamp_ns); }
+std::optional<perception::JointSample> NeckClient::pose_at(std::int64_t stamp_ns) const {
+  std::lock_guard lock(impl_->track_mutex);
+  return impl_->track.at(stamp_ns);
+}
 
 bool NeckClient::stream_gaze(const std::optional<GazeOut>& t) {
   if (impl_->state != LinkState::streaming) return false;
@@ -400,7 +438,11 @@ void NeckClient::release() {
 }
 
 LinkState NeckClient::state() const { return impl_->state; }
-const ClientCounters& NeckClient::counters() const { return impl_->counters; }
+ClientCounters NeckClient::counters() const {
+  ClientCounters c = impl_->counters;
+  c.joint_states = impl_->joint_states;
+  return c;
+}
 std::string NeckClient::client_id_text() const { return id_text(impl_->id.data()); }
 
 }  // namespace panohead::vision

@@ -323,7 +323,7 @@ int run_loop(const VisionConfig& cfg, const RunOptions& opt) {
   }
   log_line("stopped (" + stop_reason + "): " + std::to_string(frames) + " frames processed, " + std::to_string(skipped) + " skipped, " +
            std::to_string(no_pose) + " without a head pose, " + std::to_string(sent) + " gaze samples sent; " + timings.summary());
-  const auto& c = client.counters();
+  const ClientCounters c = client.counters();
   log_line("DDS: " + std::to_string(c.control_taken) + " control takes, " + std::to_string(c.requests) + " requests, " +
            std::to_string(c.timeouts) + " timeouts, " + std::to_string(c.busy) + " BUSY, " + std::to_string(c.joint_states) + " joint states received");
   return 0;

@@ -2,7 +2,9 @@
 // vision_pc's DDS client of the neck controller (protocol/README.md "client rules", issue #8 item 5).
 //
 // One thread: call poll() often (it waits on a waitset for at most `wait_ns`), then
-// stream_gaze() once per processed frame. The client keeps its own connection state machine:
+// stream_gaze() once per processed frame. Joint states are taken by a DDS listener on Cyclone's
+// receive thread into the pose history (the topic keeps only the newest sample, and a frame takes
+// longer than a joint-state period), so pose_at() interpolates between every received sample. The client keeps its own connection state machine:
 //   waiting_server -> taking_control -> preparing (ENABLE / HOME as configured) -> streaming
 // and falls back on every failure: server absent or gone (no joint state/status within the
 // liveliness lease, or unmatched) -> waiting_server; control lost (status owner is not us: server
@@ -78,7 +80,7 @@ class NeckClient {
   void release();
 
   LinkState state() const;
-  const ClientCounters& counters() const;
+  ClientCounters counters() const;
   std::string client_id_text() const;
 
  private:

@@ -1,0 +1,275 @@
+"""`vision_pc run` as the DDS client of the neck (issue #8 item 5), on the real binaries over
+Cyclone DDS on loopback (host, no vcan): the protocol's fake neck `dds_test_responder` is the server,
+frames come from a renderer spool (case 2 at 640x480) that the test writes the way the renderer
+does (PNGs first, the times.csv line last)."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[3]
+BUILD = Path(os.environ.get("PANOHEAD_BUILD_DIR", REPO / "build" / "release"))
+if not BUILD.is_absolute():
+    BUILD = REPO / BUILD
+BIN = BUILD / "vision_pc" / "vision_pc"
+RESPONDER = BUILD / "protocol" / "dds_test_responder"
+sys.path.insert(0, str(Path(__file__).parent))
+os.environ.setdefault("PANOHEAD_BUILD_DIR", str(BUILD))
+
+from hil.client import testing as H  # noqa: E402
+from test_cli import scaled_calib  # noqa: E402
+
+pytestmark = pytest.mark.skipif(not (BIN.exists() and RESPONDER.exists()),
+                                reason=f"{BIN} or {RESPONDER} not built (targets vision_pc dds_test_responder; "
+                                       "set PANOHEAD_BUILD_DIR)")
+SOFT_MARGIN_RAD = 0.035  # the responder's soft margin inside the joint ranges
+FRAMES = 8
+
+
+@pytest.fixture(scope="module")
+def rendered(tmp_path_factory) -> Path:
+    if not (BUILD / "hil" / "render" / "native" / "libpanohead_render.so").exists():
+        pytest.skip("renderer native core not built in PANOHEAD_BUILD_DIR (target panohead_render)")
+    out = tmp_path_factory.mktemp("render") / "case2"
+    env = dict(os.environ, PANOHEAD_BUILD_DIR=str(BUILD))
+    r = subprocess.run([sys.executable, "-m", "hil.render", str(REPO / "hil/scenarios/case2_near_mover_far_others.yaml"),
+                        "--out", str(out), "--size", "640x480", "--frames", str(FRAMES), "--no-cache"],
+                       cwd=REPO, env=env, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+@pytest.fixture(scope="module")
+def config(tmp_path_factory) -> Path:
+    """Shipped config at 640x480; frames stamped on arrival (the responder's clock is CLOCK_MONOTONIC,
+    the renderer's stamps are scenario time); short retries so the tests stay short."""
+    tmp = tmp_path_factory.mktemp("cfg")
+    text = (REPO / "config" / "vision_pc.yaml").read_text()
+    for old, new in [("  level: 2 ", "  level: 0 "), ("calib_file: calib/default_rig.yaml", f"calib_file: {scaled_calib(tmp)}"),
+                     ("  stamps: source ", "  stamps: arrival "), ("  reconnect_period_ms: 1000 ", "  reconnect_period_ms: 200 "),
+                     ("  retry_max_ms: 5000 ", "  retry_max_ms: 1000 ")]:
+        assert old in text, old
+        text = text.replace(old, new)
+    p = tmp / "vision_pc.yaml"
+    p.write_text(text)
+    return p
+
+
+def feed(src: Path, dst: Path, period_s: float = 0.0) -> None:
+    """Writes src's frames into the spool dst as the renderer does: images, then the times.csv line."""
+    for sub in ("cam1", "cam3"):
+        (dst / sub).mkdir(parents=True, exist_ok=True)
+    lines = (src / "times.csv").read_text().splitlines()
+    with open(dst / "times.csv", "a") as times:
+        times.write(lines[0] + "\n")
+        times.flush()
+        for line in lines[1:]:
+            name = line.split(",")[0]
+            for sub in ("cam1", "cam3"):
+                shutil.copy(src / sub / f"{name}.png", dst / sub / f".{name}.tmp")
+                os.rename(dst / sub / f".{name}.tmp", dst / sub / f"{name}.png")
+            times.write(line + "\n")
+            times.flush()
+            time.sleep(period_s)
+
+
+class Vision:
+    """`vision_pc run` in the background; its stderr collected by a thread for wait_for()."""
+
+    def __init__(self, config: Path, domain: int, spool: Path, record: Path, env: dict, *extra: str):
+        self.lines: list[str] = []
+        self.proc = subprocess.Popen([str(BIN), "run", "--config", str(config), "--dds-domain", str(domain), "--spool", str(spool),
+                                      "--record", str(record), "--max-frames", str(FRAMES), *extra],
+                                     cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        for line in self.proc.stderr:
+            self.lines.append(line.rstrip("\n"))
+
+    @property
+    def log(self) -> str:
+        return "\n".join(self.lines)
+
+    def wait_for(self, text: str, timeout_s: float = 30.0, count: int = 1) -> None:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if sum(text in x for x in self.lines) >= count:
+                return
+            if self.proc.poll() is not None:
+                break
+            time.sleep(0.05)
+        raise AssertionError(f"vision_pc never logged '{text}' (x{count}); log:\n{self.log}")
+
+    def finish(self, timeout_s: float = 120.0) -> int:
+        try:
+            rc = self.proc.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            self.proc.terminate()
+            rc = self.proc.wait(10)
+        self._reader.join(5)
+        return rc
+
+
+def records(path: Path) -> list[dict]:
+    return [json.loads(x) for x in path.read_text().splitlines()]
+
+
+def responder(domain: int, env: dict) -> H.ServerProcess:
+    return H.ServerProcess([str(RESPONDER), "--domain", str(domain), "--homing-ms", "100"], env)
+
+
+def stream_count(stderr: str) -> int:
+    """`responder: ... stream=N ...` printed by the responder on exit."""
+    tail = [x for x in stderr.splitlines() if x.startswith("responder: requests=")]
+    assert tail, stderr
+    return int(tail[-1].split("stream=")[1].split()[0])
+
+
+@pytest.fixture
+def dds(monkeypatch):
+    domain, env = H.random_domain(), H.dds_env()
+    monkeypatch.setenv("CYCLONEDDS_URI", env["CYCLONEDDS_URI"])  # for the in-process hil.client
+    return domain, env
+
+
+def clamp(v, lo, hi):
+    return min(max(v, lo), hi)
+
+
+def test_run_takes_control_streams_base_frame_gaze_and_records_every_frame(rendered, config, dds, tmp_path):
+    from hil.client.client import Client
+    domain, env = dds
+    server = responder(domain, env)
+    spool, rec = tmp_path / "spool", tmp_path / "rec.jsonl"
+    try:
+        vision = Vision(config, domain, spool, rec, env)
+        vision.wait_for("streaming gaze targets")  # TAKE_CONTROL, ENABLE, HOME done before any frame
+        feed(rendered, spool)
+        assert vision.finish() == 0, vision.log
+        with Client(domain) as probe:
+            assert probe.wait_for_server(10), "responder not seen by the probe client"
+            js = probe.wait_until(lambda c: c.joint_state, 5)
+    finally:
+        stream = stream_count(server.stop())
+    log = vision.log
+    assert "control taken" in log and "RELEASE_CONTROL: OK" in log, log
+    lines = records(rec)
+    names = [x.split(",")[0] for x in (rendered / "times.csv").read_text().splitlines()[1:]]
+    assert [x["frame"] for x in lines] == names  # one flushed line per frame, in order
+    sent = [x for x in lines if x["sent"]]
+    assert len(sent) == FRAMES, log  # streaming from the first frame: every frame has a pose
+    assert stream == len(sent)  # loopback: every best-effort sample arrived
+    targets = [x for x in sent if x["gaze"] is not None]
+    assert targets, "no frame of case 2 produced a target"
+    for x in targets:
+        assert x["gaze"]["target_id"] == x["target"]
+        assert -math.pi <= x["gaze"]["azimuth_rad"] <= math.pi and 0.0 <= x["gaze"]["confidence"] <= 1.0
+    # The responder jumps to the (clamped) target: the head now looks where the last target said.
+    last = targets[-1]["gaze"]
+    assert js.joints[0].position_rad == pytest.approx(clamp(last["azimuth_rad"], -math.pi / 2 + SOFT_MARGIN_RAD,
+                                                            math.pi / 2 - SOFT_MARGIN_RAD), abs=1e-9)
+    assert js.joints[1].position_rad == pytest.approx(clamp(last["elevation_rad"], -0.6981317007977318 + SOFT_MARGIN_RAD,
+                                                            0.6981317007977318 - SOFT_MARGIN_RAD), abs=1e-9)
+
+
+def test_server_absent_at_start_then_started_connects(rendered, config, dds, tmp_path):
+    domain, env = dds
+    spool, rec = tmp_path / "spool", tmp_path / "rec.jsonl"
+    vision = Vision(config, domain, spool, rec, env)
+    server = None
+    try:
+        vision.wait_for("neck controller not found on DDS domain", count=2)  # retried, still running
+        assert vision.proc.poll() is None, vision.log
+        server = responder(domain, env)
+        vision.wait_for("streaming gaze targets")
+        feed(rendered, spool)
+        assert vision.finish() == 0, vision.log
+    finally:
+        stream = stream_count(server.stop()) if server else 0
+    assert "neck controller found" in vision.log and "control taken" in vision.log
+    assert len(records(rec)) == FRAMES and stream == sum(x["sent"] for x in records(rec)) > 0
+
+
+def test_busy_while_another_client_owns_control_then_takes_over(rendered, config, dds, tmp_path):
+    from hil.client.client import Client
+    from hil.protocol.dds import types as T
+    domain, env = dds
+    server = responder(domain, env)
+    spool, rec = tmp_path / "spool", tmp_path / "rec.jsonl"
+    try:
+        with Client(domain) as other:
+            assert other.wait_for_server(10)
+            assert other.request(T.REQ_TAKE_CONTROL).code == T.ResultCode.OK
+            vision = Vision(config, domain, spool, rec, env)
+            vision.wait_for("neck busy: another client owns control", count=2)  # refused, retried, alive
+            assert vision.proc.poll() is None and "control taken" not in vision.log, vision.log
+            assert other.request(T.REQ_RELEASE_CONTROL).code == T.ResultCode.OK
+            vision.wait_for("streaming gaze targets")
+            feed(rendered, spool)
+            assert vision.finish() == 0, vision.log
+    finally:
+        server.stop()
+    assert len(records(rec)) == FRAMES and all(x["sent"] for x in records(rec))
+
+
+def test_server_restart_is_detected_and_control_retaken(rendered, config, dds, tmp_path):
+    domain, env = dds
+    spool, rec = tmp_path / "spool", tmp_path / "rec.jsonl"
+    server = responder(domain, env)
+    vision = Vision(config, domain, spool, rec, env)
+    try:
+        vision.wait_for("streaming gaze targets")
+        server.stop()
+        vision.wait_for("neck controller gone")
+        server = responder(domain, env)
+        vision.wait_for("control taken", count=2)
+        vision.wait_for("streaming gaze targets", count=2)
+        feed(rendered, spool)
+        assert vision.finish() == 0, vision.log
+    finally:
+        stream = stream_count(server.stop())
+    assert stream == FRAMES and all(x["sent"] for x in records(rec))
+
+
+@pytest.mark.parametrize("auto_reset", [False, True])
+def test_fault_stops_streaming_logs_the_fault_and_optionally_resets(rendered, config, dds, tmp_path, auto_reset):
+    from hil.client.client import Client
+    from hil.protocol.dds import types as T
+    domain, env = dds
+    cfg = tmp_path / "vision_pc.yaml"
+    cfg.write_text(config.read_text().replace("  auto_reset_fault: false ", f"  auto_reset_fault: {str(auto_reset).lower()} "))
+    spool, rec = tmp_path / "spool", tmp_path / "rec.jsonl"
+    server = responder(domain, env)
+    try:
+        with Client(domain) as other:  # owns control first: puts the neck in FAULT, then hands over
+            assert other.wait_for_server(10)
+            assert other.request(T.REQ_TAKE_CONTROL).code == T.ResultCode.OK
+            assert other.request(T.REQ_SET_PARAMETERS, parameters=[("test_inject_fault", 1.0)]).code == T.ResultCode.OK
+            vision = Vision(cfg, domain, spool, rec, env)
+            vision.wait_for("neck busy")
+            assert other.request(T.REQ_RELEASE_CONTROL).code == T.ResultCode.OK
+        vision.wait_for("neck in FAULT: 1: test_inject_fault: injected by a client; stopped streaming")
+        if auto_reset:
+            vision.wait_for("RESET_FAULT: OK")
+            vision.wait_for("streaming gaze targets")
+        else:
+            time.sleep(1.0)  # several status periods: it must stay out of streaming, nothing reset
+            assert "RESET_FAULT" not in vision.log and "streaming gaze targets" not in vision.log, vision.log
+        feed(rendered, spool)
+        assert vision.finish() == 0, vision.log
+    finally:
+        stream = stream_count(server.stop())
+    sent = [x["sent"] for x in records(rec)]
+    assert len(sent) == FRAMES and (all(sent) if auto_reset else not any(sent)), vision.log
+    assert stream == sum(sent)
