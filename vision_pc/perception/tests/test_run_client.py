@@ -273,3 +273,47 @@ def test_fault_stops_streaming_logs_the_fault_and_optionally_resets(rendered, co
     sent = [x["sent"] for x in records(rec)]
     assert len(sent) == FRAMES and (all(sent) if auto_reset else not any(sent)), vision.log
     assert stream == sum(sent)
+
+
+NECK = BUILD / "neck_controller" / "neck_controller"
+
+
+@pytest.mark.skipif(not NECK.exists(), reason=f"{NECK} not built (target neck_controller)")
+def test_streams_to_the_real_neck_controller_which_tracks(rendered, config, dds, tmp_path):
+    """Renderer frames in, gaze targets out, the real neck_controller (--backend sim: in-process plant)
+    homing, then TRACKING and turning toward the target."""
+    from hil.client.client import Client
+    from hil.protocol.dds import types as T
+    domain, env = dds
+    neck = subprocess.Popen([str(NECK), "--config", str(REPO / "config" / "neck_controller.yaml"), "--backend", "sim",
+                             "--dds-domain", str(domain), "--status-every", "0"],
+                            cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    spool, rec = tmp_path / "spool", tmp_path / "rec.jsonl"
+    try:
+        vision = Vision(config, domain, spool, rec, env)
+        vision.wait_for("streaming gaze targets", timeout_s=120)  # after the neck's real homing sequence
+        feeder = threading.Thread(target=feed, args=(rendered, spool, 0.2))
+        with Client(domain) as probe:
+            assert probe.wait_for_server(10)
+            yaw_start = probe.wait_until(lambda c: c.joint_state, 5).joints[0].position_rad
+            feeder.start()
+            modes, yaws = set(), []
+            while feeder.is_alive() or vision.proc.poll() is None:
+                probe.wait_until(lambda c: None, 0.05)  # pumps samples for 50 ms
+                if probe.status is not None:
+                    modes.add(probe.status.mode)
+                if probe.joint_state is not None:
+                    yaws.append(probe.joint_state.joints[0].position_rad)
+                if len(yaws) > 2000:
+                    break
+        feeder.join()
+        assert vision.finish() == 0, vision.log
+    finally:
+        neck.terminate()
+        out = neck.communicate(timeout=20)[0]
+    sent = [x for x in records(rec) if x["sent"]]
+    assert len(sent) == FRAMES, vision.log + out
+    assert T.Mode.TRACKING in modes, (modes, out)
+    targets = [x["gaze"]["azimuth_rad"] for x in sent if x["gaze"]]
+    assert targets and yaws
+    assert abs(yaws[-1] - targets[-1]) < abs(yaw_start - targets[-1]), (yaw_start, yaws[-1], targets[-1])
