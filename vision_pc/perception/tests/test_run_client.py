@@ -316,4 +316,7 @@ def test_streams_to_the_real_neck_controller_which_tracks(rendered, config, dds,
     assert T.Mode.TRACKING in modes, (modes, out)
     targets = [x["gaze"]["azimuth_rad"] for x in sent if x["gaze"]]
     assert targets and yaws
-    assert abs(yaws[-1] - targets[-1]) < abs(yaw_start - targets[-1]), (yaw_start, yaws[-1], targets[-1])
+    # The rendered head does not follow the neck (the renderer runs open loop here), so the chosen
+    # target may change between frames: the neck must have turned, and only to where it was sent.
+    assert abs(yaws[-1] - yaw_start) > 0.05, (yaw_start, yaws[-1], targets)
+    assert min(targets) - 0.05 <= yaws[-1] <= max(targets) + 0.05, (yaw_start, yaws[-1], targets)
