@@ -13,7 +13,8 @@ sources:                             # `run` only (detect reads PNG directories 
                                      #   lockstep) or CLOCK_MONOTONIC when the frame is read (renderer without lockstep)
   drop_late: false                   # spool: several frames pending -> process only the newest (the others reported)
   spool_poll_ms: 20                  # [1, 1000] ms between reads of times.csv (and the longest wait on DDS)
-  pair_tolerance_ms: 40              # [0, 1000] ms; cam1/cam3 frames further apart than this are not a pair
+  pair_tolerance_ms: 40              # [0, 1000] ms; cam1/cam3 frames further apart are not a pair (camera sources;
+                                     #   unused until run reads cameras: spool/PNG frames pair by name)
   fps: 6.0                           # [0.1, 120] Hz; requested from cameras, assumed for sources without stamps
 
 panorama:                            # segmentation works in a low-res cylindrical panorama per camera
