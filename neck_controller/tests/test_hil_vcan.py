@@ -333,7 +333,10 @@ def test_stall_faults(rig):
     print(f"stall: faults {texts}")
     assert texts
     t = rig.tb.truth()
-    assert abs(t.joint_angle_rad[1]) < math.radians(11)
+    # Never driven past the commanded side; once the outputs are off the head may sink onto its
+    # pitch stop under gravity (an unpowered head does), which is not a commanded motion.
+    assert t.joint_angle_rad[1] < math.radians(11)
+    assert all(m.drive_state != "enabled" for m in t.motors)
     _recover(rig)
 
 
