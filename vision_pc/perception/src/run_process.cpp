@@ -149,7 +149,7 @@ struct Timings {
 std::string json_number(double v) {
   if (!std::isfinite(v)) return "null";
   std::ostringstream o;
-  o.precision(9);
+  o.precision(12);  // sub-nanoradian: the recording can be compared with what the neck received
   o << v;
   return o.str();
 }

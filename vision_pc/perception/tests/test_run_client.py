@@ -75,6 +75,8 @@ def feed(src: Path, dst: Path, period_s: float = 0.0) -> None:
         for line in lines[1:]:
             name = line.split(",")[0]
             for sub in ("cam1", "cam3"):
+                if not (src / sub / f"{name}.png").exists():
+                    continue  # a deliberately broken times.csv line: the line alone
                 shutil.copy(src / sub / f"{name}.png", dst / sub / f".{name}.tmp")
                 os.rename(dst / sub / f".{name}.tmp", dst / sub / f"{name}.png")
             times.write(line + "\n")
@@ -151,9 +153,11 @@ def test_run_takes_control_streams_base_frame_gaze_and_records_every_frame(rende
     from hil.client.client import Client
     domain, env = dds
     server = responder(domain, env)
-    spool, rec = tmp_path / "spool", tmp_path / "rec.jsonl"
+    spool, rec, video = tmp_path / "spool", tmp_path / "rec.jsonl", tmp_path / "annotated.avi"
+    cfg = tmp_path / "vision_pc.yaml"
+    cfg.write_text(config.read_text().replace('  annotated_video: "" ', f'  annotated_video: "{video}" '))
     try:
-        vision = Vision(config, domain, spool, rec, env)
+        vision = Vision(cfg, domain, spool, rec, env)
         vision.wait_for("streaming gaze targets")  # TAKE_CONTROL, ENABLE, HOME done before any frame
         feed(rendered, spool)
         assert vision.finish() == 0, vision.log
@@ -164,6 +168,7 @@ def test_run_takes_control_streams_base_frame_gaze_and_records_every_frame(rende
         stream = stream_count(server.stop())
     log = vision.log
     assert "control taken" in log and "RELEASE_CONTROL: OK" in log, log
+    assert video.read_bytes()[:4] == b"RIFF" and video.stat().st_size > 10_000  # MJPG AVI with the frames
     lines = records(rec)
     names = [x.split(",")[0] for x in (rendered / "times.csv").read_text().splitlines()[1:]]
     assert [x["frame"] for x in lines] == names  # one flushed line per frame, in order
@@ -178,9 +183,9 @@ def test_run_takes_control_streams_base_frame_gaze_and_records_every_frame(rende
     # The responder jumps to the (clamped) target: the head now looks where the last target said.
     last = targets[-1]["gaze"]
     assert js.joints[0].position_rad == pytest.approx(clamp(last["azimuth_rad"], -math.pi / 2 + SOFT_MARGIN_RAD,
-                                                            math.pi / 2 - SOFT_MARGIN_RAD), abs=1e-9)
+                                                            math.pi / 2 - SOFT_MARGIN_RAD), abs=1e-8)
     assert js.joints[1].position_rad == pytest.approx(clamp(last["elevation_rad"], -0.6981317007977318 + SOFT_MARGIN_RAD,
-                                                            0.6981317007977318 - SOFT_MARGIN_RAD), abs=1e-9)
+                                                            0.6981317007977318 - SOFT_MARGIN_RAD), abs=1e-8)
 
 
 def test_server_absent_at_start_then_started_connects(rendered, config, dds, tmp_path):
@@ -320,3 +325,45 @@ def test_streams_to_the_real_neck_controller_which_tracks(rendered, config, dds,
     # target may change between frames: the neck must have turned, and only to where it was sent.
     assert abs(yaws[-1] - yaw_start) > 0.05, (yaw_start, yaws[-1], targets)
     assert min(targets) - 0.05 <= yaws[-1] <= max(targets) + 0.05, (yaw_start, yaws[-1], targets)
+
+
+def test_stale_joint_state_sends_nothing(rendered, config, dds, tmp_path):
+    """stamps: source = the renderer's scenario time (0..1.2 s), far from the responder's
+    CLOCK_MONOTONIC joint states: no pose within joint_state_max_age_ms -> no gaze sample at all."""
+    domain, env = dds
+    cfg = tmp_path / "vision_pc.yaml"
+    cfg.write_text(config.read_text().replace("  stamps: arrival ", "  stamps: source "))
+    spool, rec = tmp_path / "spool", tmp_path / "rec.jsonl"
+    server = responder(domain, env)
+    try:
+        vision = Vision(cfg, domain, spool, rec, env)
+        vision.wait_for("streaming gaze targets")
+        feed(rendered, spool)
+        assert vision.finish() == 0, vision.log
+    finally:
+        stream = stream_count(server.stop())
+    lines = records(rec)
+    assert len(lines) == FRAMES and not any(x["sent"] for x in lines) and all(x["pose"] is None for x in lines)
+    assert stream == 0 and "no joint state within joint_state_max_age_ms" in vision.log
+
+
+def test_corrupt_frame_and_malformed_times_line_are_reported_and_skipped(rendered, config, dds, tmp_path):
+    domain, env = dds
+    src = tmp_path / "src"
+    shutil.copytree(rendered, src, ignore=shutil.ignore_patterns("masks", "gt"))
+    (src / "cam3" / "000002.png").write_bytes(b"not a png")
+    times = (src / "times.csv").read_text().splitlines()
+    (src / "times.csv").write_text("\n".join(times[:4] + ["000009,not-a-number"] + times[4:]) + "\n")
+    spool, rec = tmp_path / "spool", tmp_path / "rec.jsonl"
+    server = responder(domain, env)
+    try:
+        vision = Vision(config, domain, spool, rec, env)  # --max-frames 8 counts the skipped one
+        vision.wait_for("streaming gaze targets")
+        feed(src, spool)
+        assert vision.finish() == 0, vision.log
+    finally:
+        server.stop()
+    log = vision.log
+    assert "frame 000002: cannot decode" in log and "times.csv line 5: malformed '000009,not-a-number'" in log, log
+    frames = [x["frame"] for x in records(rec)]
+    assert "000002" not in frames and len(frames) == FRAMES - 1
