@@ -398,7 +398,8 @@ NeckClient::~NeckClient() {
   } catch (const std::exception& e) {
     impl_->log(std::string("release on exit failed: ") + e.what());
   }
-  dds_delete(impl_->participant);  // also waits for a running listener callback
+  // Also waits for a running listener callback.
+  if (const dds_return_t rc = dds_delete(impl_->participant); rc < 0) impl_->log(std::string("dds_delete(participant) failed: ") + dds_strretcode(rc));
 }
 
 void NeckClient::poll(std::int64_t wait_ns) {

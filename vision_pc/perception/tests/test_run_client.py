@@ -367,3 +367,20 @@ def test_corrupt_frame_and_malformed_times_line_are_reported_and_skipped(rendere
     assert "frame 000002: cannot decode" in log and "times.csv line 5: malformed '000009,not-a-number'" in log, log
     frames = [x["frame"] for x in records(rec)]
     assert "000002" not in frames and len(frames) == FRAMES - 1
+
+
+def test_image_sequence_without_a_neck_processes_every_frame_and_sends_nothing(rendered, config, dds, tmp_path):
+    """cam1/cam3 PNG directories (times.csv in their parent), paced at fps; no server on the domain:
+    every frame is processed and recorded, nothing is sent, the run ends with the sequence."""
+    domain, env = dds
+    cfg = tmp_path / "vision_pc.yaml"
+    cfg.write_text(config.read_text().replace("  cam1: /dev/video0 ", f"  cam1: {rendered / 'cam1'} ")
+                   .replace("  cam3: /dev/video1 ", f"  cam3: {rendered / 'cam3'} "))
+    rec = tmp_path / "rec.jsonl"
+    r = subprocess.run([str(BIN), "run", "--config", str(cfg), "--dds-domain", str(domain), "--record", str(rec)],
+                       cwd=REPO, env=env, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert f"image sequence, {FRAMES} frame pairs" in r.stderr and "stopped (end of the image sequence)" in r.stderr, r.stderr
+    assert "neck controller not found on DDS domain" in r.stderr
+    lines = records(rec)
+    assert len(lines) == FRAMES and not any(x["sent"] for x in lines) and all(x["link"] == "waiting_server" for x in lines)
