@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import os
 import random
-import select
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -34,25 +34,40 @@ def dds_env(config: Path = LOCALHOST_CONFIG, **extra) -> dict:
 
 
 class ServerProcess:
-    """Starts a server command, waits for its 'ready' line, stops it (SIGTERM, then SIGKILL)."""
+    """Starts a server command, waits for its 'ready' line, stops it (SIGTERM, then SIGKILL).
+
+    Two reader threads drain stdout and stderr for the whole life of the process: a server that
+    logs a lot can never block on a full pipe, and no line is lost when several arrive together."""
 
     def __init__(self, argv: list[str], env: dict, ready_line: str = "ready", timeout_s: float = 20.0):
         self.proc = subprocess.Popen(argv, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.stdout_lines: list[str] = []
+        self.stderr_lines: list[str] = []
+        self._ready = threading.Event()
+        self._readers = [
+            threading.Thread(target=self._drain, args=(self.proc.stdout, self.stdout_lines, ready_line), daemon=True),
+            threading.Thread(target=self._drain, args=(self.proc.stderr, self.stderr_lines, None), daemon=True),
+        ]
+        for t in self._readers:
+            t.start()
         deadline = time.monotonic() + timeout_s
-        line = ""
         while time.monotonic() < deadline:
-            r, _, _ = select.select([self.proc.stdout], [], [], 0.1)
-            if r:
-                line = self.proc.stdout.readline()
-                if line.strip() == ready_line:
-                    return
+            if self._ready.wait(0.1):
+                return
             if self.proc.poll() is not None:
                 break
         err = self.stop()
         raise RuntimeError(f"{argv[0]} did not print '{ready_line}' within {timeout_s:g} s "
                            f"(exit {self.proc.returncode}); stderr:\n{err}")
 
+    def _drain(self, stream, sink: list[str], ready_line: str | None) -> None:
+        for line in stream:
+            sink.append(line)
+            if ready_line is not None and line.strip() == ready_line:
+                self._ready.set()
+
     def stop(self) -> str:
+        """Stops the process and returns everything it wrote on stderr."""
         if self.proc.poll() is None:
             self.proc.terminate()
             try:
@@ -60,7 +75,9 @@ class ServerProcess:
             except subprocess.TimeoutExpired:
                 self.proc.kill()
                 self.proc.wait()
-        return self.proc.stderr.read() if self.proc.stderr else ""
+        for t in self._readers:
+            t.join(5)
+        return "".join(self.stderr_lines)
 
 
 def run_client(args: list[str], env: dict, prefix: list[str] | None = None, timeout_s: float = 120):

@@ -9,10 +9,10 @@
 from __future__ import annotations
 
 import os
-import select
 import signal
 import socket
 import subprocess
+import threading
 import time
 from pathlib import Path
 
@@ -48,21 +48,28 @@ class SimMotor:
 
     def start(self) -> "SimMotor":
         self.proc = subprocess.Popen(self.cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1)
+        # A reader thread drains the output for the process's whole life: the pipe never fills,
+        # and no line is lost when several arrive in one read.
+        self._lines: list[str] = []
+        self._ready = threading.Event()
+        self._reader = threading.Thread(target=self._drain, args=(self.proc.stdout,), daemon=True)
+        self._reader.start()
         deadline = time.monotonic() + self.ready_timeout_s
-        while True:
+        while not self._ready.wait(0.1):
             if self.proc.poll() is not None:
-                self.output += self.proc.stdout.read()
+                self._reader.join(5)
+                self.output = "".join(self._lines)
                 raise SimMotorError(f"sim_motor exited with {self.proc.returncode} before ready:\n{self.output}")
-            left = deadline - time.monotonic()
-            if left <= 0:
+            if time.monotonic() >= deadline:
                 self.stop()
                 raise SimMotorError(f"sim_motor not ready within {self.ready_timeout_s} s:\n{self.output}")
-            ready, _, _ = select.select([self.proc.stdout], [], [], min(left, 0.2))
-            if ready:
-                line = self.proc.stdout.readline()
-                self.output += line
-                if "sim_motor: ready" in line:
-                    return self
+        return self
+
+    def _drain(self, stream) -> None:
+        for line in stream:
+            self._lines.append(line)
+            if "sim_motor: ready" in line:
+                self._ready.set()
 
     def bench(self) -> TestBench:
         if self._bench is None:
@@ -78,11 +85,12 @@ class SimMotor:
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGTERM)
         try:
-            out, _ = self.proc.communicate(timeout=timeout_s)
+            self.proc.wait(timeout=timeout_s)
         except subprocess.TimeoutExpired:
             self.proc.kill()
-            out, _ = self.proc.communicate()
-        self.output += out or ""
+            self.proc.wait()
+        self._reader.join(5)
+        self.output = "".join(self._lines)
         self.returncode = self.proc.returncode
         self.proc = None
         return self.returncode

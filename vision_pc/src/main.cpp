@@ -27,7 +27,11 @@ void print_help() {
                "panohead vision: omni capture, unwarping, motion segmentation, stereo depth, attention, gaze client.\n\n"
                "commands:\n";
   for (const auto& c : kCommands) std::cout << "  " << c.name << std::string(16 - std::strlen(c.name), ' ') << c.help << "\n";
-  std::cout << "\n'vision_pc COMMAND --help' shows a command's options; without a command, 'run' is used.\n";
+  std::cout << "\noptions:\n"
+               "  --config FILE   the vision process's YAML configuration (as 'run --config')\n"
+               "  --help          show this help and exit\n"
+               "  --version       show the version and exit\n"
+               "\n'vision_pc COMMAND --help' shows a command's options; without a command, 'run' is used.\n";
 }
 
 }  // namespace
