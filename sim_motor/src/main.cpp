@@ -59,14 +59,7 @@ int main(int argc, char** argv) {
   int modbus_port = 0;
   try {
     cli.parse(argc, argv);
-    if (cli.help_requested()) {
-      cli.print_help(std::cout);
-      return 0;
-    }
-    if (cli.version_requested()) {
-      cli::print_version(std::cout, "sim_motor");
-      return 0;
-    }
+    if (cli.answer_help_or_version(std::cout)) return 0;
     if (cli.is_set("print-registers")) {
       std::cout << sim::register_map_json();
       return 0;

@@ -64,14 +64,7 @@ int main(int argc, char** argv) {
   cli.option("status-every", "N", "print a status line every N cycles (0: only at exit)", "1000");
   try {
     cli.parse(argc, argv);
-    if (cli.help_requested()) {
-      cli.print_help(std::cout);
-      return 0;
-    }
-    if (cli.version_requested()) {
-      panohead::cli::print_version(std::cout, "neck_controller");
-      return 0;
-    }
+    if (cli.answer_help_or_version(std::cout)) return 0;
     NeckConfig cfg = load_config_file(*cli.value("config"));
     auto int_option = [&](const char* name, long lo, long hi) {
       const std::string v = *cli.value(name);

@@ -75,14 +75,7 @@ int main(int argc, char** argv) {
       .flag("extended", "send 29-bit identifiers");
   try {
     cli.parse(argc, argv);
-    if (cli.help_requested()) {
-      cli.print_help(std::cout);
-      return 0;
-    }
-    if (cli.version_requested()) {
-      panohead::cli::print_version(std::cout, "can_peer");
-      return 0;
-    }
+    if (cli.answer_help_or_version(std::cout)) return 0;
     if (cli.positionals().size() != 1) throw panohead::cli::UsageError("expected one MODE (echo, send or recv)");
     const std::string mode = cli.positionals()[0];
     const long count = std::stol(cli.value_or("count", "1"));

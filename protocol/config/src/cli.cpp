@@ -102,6 +102,18 @@ void Parser::print_help(std::ostream& out) const {
   if (!epilog_.empty()) out << "\n" << epilog_ << "\n";
 }
 
+bool Parser::answer_help_or_version(std::ostream& out) const {
+  if (help_) {
+    print_help(out);
+    return true;
+  }
+  if (version_) {
+    print_version(out, program_.substr(0, program_.find(' ')));
+    return true;
+  }
+  return false;
+}
+
 void print_version(std::ostream& out, const std::string& program) {
   out << program << " " << kVersion << " (panohead)\n";
 }

@@ -42,3 +42,27 @@ TEST(Cli, UnknownOptionAndMissingValueAreErrors) {
   const char* missing[] = {"prog", "--config"};
   EXPECT_THROW(q.parse(2, missing), UsageError);
 }
+
+TEST(Cli, AnswersHelpOrVersionForTheProgramsFirstWord) {
+  Parser help("vision_pc run", "summary");
+  const char* h[] = {"x", "--help"};
+  help.parse(2, h);
+  std::ostringstream out;
+  EXPECT_TRUE(help.answer_help_or_version(out));
+  EXPECT_NE(out.str().find("usage: vision_pc run"), std::string::npos);
+
+  Parser version("vision_pc run", "summary");
+  const char* v[] = {"x", "--version"};
+  version.parse(2, v);
+  std::ostringstream vout;
+  EXPECT_TRUE(version.answer_help_or_version(vout));
+  EXPECT_EQ(vout.str().rfind("vision_pc ", 0), 0u) << vout.str();
+  EXPECT_EQ(vout.str().find("run"), std::string::npos) << vout.str();
+
+  Parser neither("prog", "summary");
+  const char* n[] = {"x"};
+  neither.parse(1, n);
+  std::ostringstream nout;
+  EXPECT_FALSE(neither.answer_help_or_version(nout));
+  EXPECT_TRUE(nout.str().empty());
+}

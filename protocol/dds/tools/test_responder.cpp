@@ -180,14 +180,7 @@ int main(int argc, char** argv) {
       .option("joint-state-period-us", "US", "joint state publication period (1000..1000000)", "10000");
   try {
     cli.parse(argc, argv);
-    if (cli.help_requested()) {
-      cli.print_help(std::cout);
-      return 0;
-    }
-    if (cli.version_requested()) {
-      panohead::cli::print_version(std::cout, "dds_test_responder");
-      return 0;
-    }
+    if (cli.answer_help_or_version(std::cout)) return 0;
     auto number = [&](const char* name, long lo, long hi) {
       const std::string v = cli.value_or(name, "");
       std::size_t used = 0;

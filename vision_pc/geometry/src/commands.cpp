@@ -91,7 +91,7 @@ int geometry_project(int argc, char** argv) {
   p.option("calib", "FILE", "rig file (calib/README.md)").option("points", "IN.csv", "rows x,y,z (metres, rig frame); optional header");
   p.epilog("stdout: CSV header u1,v1,u3,v3,valid; valid=0 rows (outside either camera's valid region) have empty numbers.");
   p.parse(argc, argv, 2);
-  if (p.help_requested()) return p.print_help(std::cout), 0;
+  if (p.answer_help_or_version(std::cout)) return 0;
   const pg::Rig rig = load(required(p, "calib"));
   const auto table = read_csv(required(p, "points"), {"x", "y", "z"});
   const pg::OmniCamera c1 = rig.camera1(), c3 = rig.camera3();
@@ -129,7 +129,7 @@ int geometry_triangulate(int argc, char** argv) {
   p.epilog("stdout: CSV header x,y,z,azimuth_rad,elevation_rad,depth_m,sigma_depth_m,valid (angles seen from F2,\n"
            "depth = horizontal distance from the z axis); valid=0 rows have empty numbers.");
   p.parse(argc, argv, 2);
-  if (p.help_requested()) return p.print_help(std::cout), 0;
+  if (p.answer_help_or_version(std::cout)) return 0;
   const pg::StereoRig stereo(load(required(p, "calib")), stereo_options(p));
   const auto table = read_csv(required(p, "pairs"), {"u1", "v1", "u3", "v3"});
   std::ostringstream out;
@@ -153,7 +153,7 @@ int geometry_rectify(int argc, char** argv) {
   p.epilog("stdout: CSV header u2,v2,azimuth_rad,elevation2_rad,elevation3_rad,depth_eq14_m,valid; valid=0 rows\n"
            "(epipole band, centre disc, outside the valid region) have empty numbers.");
   p.parse(argc, argv, 2);
-  if (p.help_requested()) return p.print_help(std::cout), 0;
+  if (p.answer_help_or_version(std::cout)) return 0;
   const pg::StereoRig stereo(load(required(p, "calib")), stereo_options(p));
   const auto table = read_csv(required(p, "pairs"), {"u1", "v1", "u3", "v3"});
   std::ostringstream out;
@@ -178,7 +178,7 @@ int geometry_unwarp(int argc, char** argv) {
   p.option("width", "PX", "panorama width", "2048").option("height", "PX", "panorama height", "512");
   p.option("projection", "NAME", "cylindrical or equirectangular", "cylindrical");
   p.parse(argc, argv, 2);
-  if (p.help_requested()) return p.print_help(std::cout), 0;
+  if (p.answer_help_or_version(std::cout)) return 0;
   const pg::Rig rig = load(required(p, "calib"));
   const std::string cam = p.value_or("camera", "omni1");
   if (cam != "omni1" && cam != "omni3") throw cli::UsageError("option '--camera': expected omni1 or omni3, got '" + cam + "'");
@@ -291,7 +291,7 @@ int cmd_mirror_design(int argc, char** argv) {
     p.option("samples", "N", "resolution curve samples, [2, 10000]", "12");
     p.option("plot", "FILE.png", "write a plot of the profile and the resolution curve");
     p.parse(argc, argv, 1);
-    if (p.help_requested()) return p.print_help(std::cout), 0;
+    if (p.answer_help_or_version(std::cout)) return 0;
     pg::MirrorDesignInput in;
     in.rim_radius_m = parse_number(p, "rim-radius-m", 1e-4, 1.0);
     in.focal_px = p.is_set("focal-mm") ? parse_number(p, "focal-mm", 0.1, 1000.0) * 1e3 / parse_number(p, "pixel-um", 0.1, 100.0)
@@ -344,7 +344,7 @@ int cmd_calibrate(int argc, char** argv) {
     p.option("r-min-m", "M", "mirror inner radius", "0.005").option("r-max-m", "M", "mirror rim radius", "0.030");
     p.option("camera", "NAME", "name of the camera block written (omni1, omni3)", "omni1");
     p.parse(argc, argv, 1);
-    if (p.help_requested()) return p.print_help(std::cout), 0;
+    if (p.answer_help_or_version(std::cout)) return 0;
     pg::BoardSpec board;
     const std::string bs = p.value_or("board", "9x6");
     char x = 0, extra = 0;

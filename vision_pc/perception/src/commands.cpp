@@ -75,14 +75,7 @@ int cmd_detect(int argc, char** argv) {
               "Unreadable or mismatched frames are reported on stderr and skipped.");
   try {
     cli.parse(argc, argv);
-    if (cli.help_requested()) {
-      cli.print_help(std::cout);
-      return 0;
-    }
-    if (cli.version_requested()) {
-      cli::print_version(std::cout, "vision_pc");
-      return 0;
-    }
+    if (cli.answer_help_or_version(std::cout)) return 0;
     for (const char* req : {"calib", "cam1", "cam3", "out"})
       if (!cli.value(req)) return usage_error(prog, std::string("--") + req + " is required");
     const std::string seg_name = cli.value_or("segmenter", "ego-motion");

@@ -343,14 +343,7 @@ int run_process(int argc, char** argv) {
               "releases control of the neck on the way out.");
   try {
     cli.parse(argc, argv);
-    if (cli.help_requested()) {
-      cli.print_help(std::cout);
-      return 0;
-    }
-    if (cli.version_requested()) {
-      cli::print_version(std::cout, "vision_pc");
-      return 0;
-    }
+    if (cli.answer_help_or_version(std::cout)) return 0;
     const std::string path = *cli.value("config");
     VisionConfig cfg = read_vision_config(path);
     auto integer = [&](const char* name, long lo, long hi) -> std::optional<long> {

@@ -27,6 +27,9 @@ class Parser {
 
   // Parses argv[first..argc). Throws UsageError naming the offending argument.
   void parse(int argc, const char* const* argv, int first = 1);
+  // After parse(): prints the help, or the version (named by the program's first word), to `out`
+  // when --help or --version was given, and returns true so the caller exits with 0.
+  bool answer_help_or_version(std::ostream& out) const;
   bool help_requested() const { return help_; }
   bool version_requested() const { return version_; }
   std::optional<std::string> value(const std::string& name) const;
