@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 import pytest
+import yaml
 
 REPO = Path(__file__).resolve().parents[3]
 BUILD = Path(os.environ.get("PANOHEAD_BUILD_DIR", REPO / "build" / "release"))
@@ -302,17 +303,21 @@ def test_streams_to_the_real_neck_controller_which_tracks(rendered, config, dds,
             assert probe.wait_for_server(10)
             yaw_start = probe.wait_until(lambda c: c.joint_state, 5).joints[0].position_rad
             feeder.start()
-            modes, yaws = set(), []
-            while feeder.is_alive() or vision.proc.poll() is None:
-                probe.wait_until(lambda c: None, 0.05)  # pumps samples for 50 ms
+            modes, yaws, yaw_targets = set(), [], []
+
+            def pump(seconds: float) -> None:
+                probe.wait_until(lambda c: None, seconds)  # pumps samples
                 if probe.status is not None:
                     modes.add(probe.status.mode)
                 if probe.joint_state is not None:
                     yaws.append(probe.joint_state.joints[0].position_rad)
-                if len(yaws) > 2000:
-                    break
-        feeder.join()
-        assert vision.finish() == 0, vision.log
+                    yaw_targets.append(probe.joint_state.joints[0].target_rad)
+
+            while (feeder.is_alive() or vision.proc.poll() is None) and len(yaws) <= 2000:
+                pump(0.05)
+            feeder.join()
+            assert vision.finish() == 0, vision.log
+            pump(0.5)  # the joint states that follow the last gaze sample
     finally:
         neck.terminate()
         out = neck.communicate(timeout=20)[0]
@@ -322,9 +327,17 @@ def test_streams_to_the_real_neck_controller_which_tracks(rendered, config, dds,
     targets = [x["gaze"]["azimuth_rad"] for x in sent if x["gaze"]]
     assert targets and yaws
     # The rendered head does not follow the neck (the renderer runs open loop here), so the chosen
-    # target may change between frames: the neck must have turned, and only to where it was sent.
-    assert abs(yaws[-1] - yaw_start) > 0.05, (yaw_start, yaws[-1], targets)
-    assert min(targets) - 0.05 <= yaws[-1] <= max(targets) + 0.05, (yaw_start, yaws[-1], targets)
+    # target may change between frames and the jerk-limited neck may reverse on the way: how far it
+    # got depends on timing. What does not: the neck's own trajectory goal (JointState target_rad,
+    # after soft-limit clamping) ends at the last azimuth vision_pc sent, and the yaw moved off its
+    # start, staying inside the span of the targets it was sent.
+    neck_cfg = yaml.safe_load((REPO / "config" / "neck_controller.yaml").read_text())["limits"]
+    yaw_soft_rad = math.radians(neck_cfg["yaw_range_deg"] - neck_cfg["soft_margin_deg"][0])
+    expected_goal = max(-yaw_soft_rad, min(yaw_soft_rad, targets[-1]))
+    assert abs(yaw_targets[-1] - expected_goal) < 1e-6, (yaw_targets[-1], expected_goal, targets)
+    assert max(abs(y - yaw_start) for y in yaws) > 0.01, (yaw_start, yaws[-1], targets)
+    span = [max(-yaw_soft_rad, min(yaw_soft_rad, t)) for t in targets] + [yaw_start]
+    assert min(span) - 0.05 <= yaws[-1] <= max(span) + 0.05, (yaw_start, yaws[-1], targets)
 
 
 def test_stale_joint_state_sends_nothing(rendered, config, dds, tmp_path):
