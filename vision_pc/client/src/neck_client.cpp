@@ -14,6 +14,7 @@
 #include <dds/dds.h>
 
 #include "panohead.h"
+#include "panohead/dds/topics.hpp"
 #include "panohead/dds/qos_profile.hpp"
 
 namespace panohead::vision {
@@ -115,25 +116,17 @@ struct NeckClient::Impl {
   void create() {
     const auto profiles = dds::QosProfiles::from_file(cfg.qos_file.empty() ? dds::default_qos_file() : cfg.qos_file);
     participant = check(dds_create_participant(cfg.domain_id, nullptr, nullptr), "dds_create_participant");
-    auto topic = [&](const dds_topic_descriptor_t* desc, const char* name) {
-      auto q = dds::to_dds_qos(profiles.profile(name));
-      return std::make_pair(check(dds_create_topic(participant, desc, name, q.get(), nullptr), "dds_create_topic"), std::move(q));
-    };
-    auto [t_req, q_req] = topic(&panohead_Request_desc, panohead_TOPIC_REQUEST);
-    auto [t_rep, q_rep] = topic(&panohead_Reply_desc, panohead_TOPIC_REPLY);
-    auto [t_gaze, q_gaze] = topic(&panohead_GazeStream_desc, panohead_TOPIC_GAZE_TARGET);
-    auto [t_js, q_js] = topic(&panohead_JointState_desc, panohead_TOPIC_JOINT_STATE);
-    auto [t_st, q_st] = topic(&panohead_Status_desc, panohead_TOPIC_STATUS);
-    w_req = check(dds_create_writer(participant, t_req, q_req.get(), nullptr), "dds_create_writer(request)");
-    r_rep = check(dds_create_reader(participant, t_rep, q_rep.get(), nullptr), "dds_create_reader(reply)");
-    w_gaze = check(dds_create_writer(participant, t_gaze, q_gaze.get(), nullptr), "dds_create_writer(gaze)");
+    const dds::Topics t = dds::create_topics(participant, profiles, check);
+    w_req = check(dds_create_writer(participant, t.request.entity, t.request.qos.get(), nullptr), "dds_create_writer(request)");
+    r_rep = check(dds_create_reader(participant, t.reply.entity, t.reply.qos.get(), nullptr), "dds_create_reader(reply)");
+    w_gaze = check(dds_create_writer(participant, t.gaze.entity, t.gaze.qos.get(), nullptr), "dds_create_writer(gaze)");
     dds_listener_t* listener = dds_create_listener(this);
     if (listener == nullptr) throw ClientError("dds_create_listener failed");
     dds_lset_data_available(listener, &Impl::on_joint_state);
-    r_js = dds_create_reader(participant, t_js, q_js.get(), listener);
+    r_js = dds_create_reader(participant, t.joint_state.entity, t.joint_state.qos.get(), listener);
     dds_delete_listener(listener);  // the reader keeps its own copy
     check(r_js, "dds_create_reader(joint_state)");
-    r_st = check(dds_create_reader(participant, t_st, q_st.get(), nullptr), "dds_create_reader(status)");
+    r_st = check(dds_create_reader(participant, t.status.entity, t.status.qos.get(), nullptr), "dds_create_reader(status)");
     ws = check(dds_create_waitset(participant), "dds_create_waitset");
     for (dds_entity_t r : {r_rep, r_st}) {
       const dds_entity_t rc = check(dds_create_readcondition(r, DDS_ANY_STATE), "dds_create_readcondition");

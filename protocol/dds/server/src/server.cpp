@@ -13,6 +13,7 @@
 #include <set>
 
 #include "panohead.h"
+#include "panohead/dds/topics.hpp"
 #include "panohead/dds/qos_profile.hpp"
 
 namespace panohead::dds {
@@ -156,20 +157,12 @@ struct Server::Impl {
   void create() {
     const QosProfiles profiles = QosProfiles::from_file(cfg.qos_file.empty() ? default_qos_file() : cfg.qos_file);
     participant = check(dds_create_participant(cfg.domain_id, nullptr, nullptr), "dds_create_participant");
-    auto topic = [&](const dds_topic_descriptor_t* desc, const char* name) {
-      auto q = to_dds_qos(profiles.profile(name));
-      return std::make_pair(check(dds_create_topic(participant, desc, name, q.get(), nullptr), "dds_create_topic"), std::move(q));
-    };
-    auto [t_req, q_req] = topic(&panohead_Request_desc, panohead_TOPIC_REQUEST);
-    auto [t_rep, q_rep] = topic(&panohead_Reply_desc, panohead_TOPIC_REPLY);
-    auto [t_gaze, q_gaze] = topic(&panohead_GazeStream_desc, panohead_TOPIC_GAZE_TARGET);
-    auto [t_js, q_js] = topic(&panohead_JointState_desc, panohead_TOPIC_JOINT_STATE);
-    auto [t_st, q_st] = topic(&panohead_Status_desc, panohead_TOPIC_STATUS);
-    r_req = check(dds_create_reader(participant, t_req, q_req.get(), nullptr), "dds_create_reader(request)");
-    w_rep = check(dds_create_writer(participant, t_rep, q_rep.get(), nullptr), "dds_create_writer(reply)");
-    r_gaze = check(dds_create_reader(participant, t_gaze, q_gaze.get(), nullptr), "dds_create_reader(gaze)");
-    w_js = check(dds_create_writer(participant, t_js, q_js.get(), nullptr), "dds_create_writer(joint_state)");
-    w_status = check(dds_create_writer(participant, t_st, q_st.get(), nullptr), "dds_create_writer(status)");
+    const Topics t = create_topics(participant, profiles, check);
+    r_req = check(dds_create_reader(participant, t.request.entity, t.request.qos.get(), nullptr), "dds_create_reader(request)");
+    w_rep = check(dds_create_writer(participant, t.reply.entity, t.reply.qos.get(), nullptr), "dds_create_writer(reply)");
+    r_gaze = check(dds_create_reader(participant, t.gaze.entity, t.gaze.qos.get(), nullptr), "dds_create_reader(gaze)");
+    w_js = check(dds_create_writer(participant, t.joint_state.entity, t.joint_state.qos.get(), nullptr), "dds_create_writer(joint_state)");
+    w_status = check(dds_create_writer(participant, t.status.entity, t.status.qos.get(), nullptr), "dds_create_writer(status)");
 
     ws = check(dds_create_waitset(participant), "dds_create_waitset");
     guard = check(dds_create_guardcondition(participant), "dds_create_guardcondition");
