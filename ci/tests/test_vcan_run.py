@@ -97,8 +97,7 @@ with can.Bus(interface="socketcan", channel="vcan1") as rx, \
     print("python-can:", hex(m.arbitration_id), m.data.hex())
 PY
 echo hello > @RWDIR@/from-guest.txt; echo "rwdir-rc=$?"
-if touch ci/.written-by-guest 2>/dev/null; then rm -f ci/.written-by-guest; echo "repo: writable"
-else echo "repo: read-only"; fi
+if touch ci/.written-by-guest 2>/dev/null; then echo "repo: writable"; else echo "repo: read-only"; fi
 
 # Host-mode path (this guest kernel has CAN). vcan1 is removed first, so that the nested run must
 # create it and delete it again afterwards; vcan0 exists and must survive.
@@ -191,7 +190,15 @@ def test_rwdir_and_readonly_repo(boot1):
     r, _, rwdir = boot1
     assert "rwdir-rc=0" in r.stdout.splitlines()
     assert (rwdir / "from-guest.txt").read_text() == "hello\n"
-    assert "repo: read-only" in r.stdout.splitlines()
+    marker = REPO / "ci" / ".written-by-guest"
+    try:
+        assert not marker.exists(), "a write of the guest into the repo reached the host"
+    finally:
+        marker.unlink(missing_ok=True)
+    # The guest sees the host's files read-only, except /tmp, which virtme-ng gives the guest as its
+    # own overlay: a clone under /tmp is writable inside (and the write stays in the guest).
+    expected = "repo: writable" if REPO.is_relative_to("/tmp") else "repo: read-only"
+    assert expected in r.stdout.splitlines(), r.stdout
 
 
 def test_host_mode_nested(boot1):
