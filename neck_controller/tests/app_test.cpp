@@ -89,8 +89,13 @@ TEST(Handoff, SeqLockNeverShowsATornValue) {
   Pair p;
   EXPECT_FALSE(lock.read(p));
   std::atomic<bool> done{false};
+  std::atomic<bool> reader_running{false};
+  std::atomic<std::uint64_t> reads{0};
+  // The writer keeps writing until the reader has completed reads *during* the writes (bounded):
+  // a fixed write count alone let the writer finish before the reader was ever scheduled.
   std::thread writer([&] {
-    for (std::uint64_t i = 1; i < 200000; ++i) {
+    while (!reader_running) std::this_thread::yield();
+    for (std::uint64_t i = 1; i < 50'000'000 && (i < 200000 || reads < 1000); ++i) {
       Pair w;
       w.a = i;
       w.b = ~i;
@@ -98,7 +103,7 @@ TEST(Handoff, SeqLockNeverShowsATornValue) {
     }
     done = true;
   });
-  std::uint64_t reads = 0;
+  reader_running = true;
   while (!done) {
     if (lock.read(p)) {
       ASSERT_EQ(p.b, ~p.a);
@@ -106,7 +111,7 @@ TEST(Handoff, SeqLockNeverShowsATornValue) {
     }
   }
   writer.join();
-  EXPECT_GT(reads, 0u);
+  EXPECT_GE(reads.load(), 1000u);
 }
 
 // Controller + CanDrives on one side of an in-process bus, sim_motor's NeckNodes on the other:
