@@ -84,9 +84,9 @@ int main(int argc, char** argv) {
   double seconds = 0;
   try {
     cfg = panohead::sim::load_sim_config_file(*cli.value("config"));
-    steps = std::stol(*cli.value("steps"));
+    steps = static_cast<long>(cli.integer("steps", 100, 1'000'000'000));
     seconds = std::stod(*cli.value("seconds"));
-    if (steps < 100 || seconds <= 0) throw std::invalid_argument("--steps must be ≥ 100 and --seconds > 0");
+    if (!(seconds > 0)) throw std::invalid_argument("--seconds must be > 0");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_sim_motor: %s\n", e.what());
     return 2;

@@ -78,8 +78,8 @@ int main(int argc, char** argv) {
     if (cli.answer_help_or_version(std::cout)) return 0;
     if (cli.positionals().size() != 1) throw panohead::cli::UsageError("expected one MODE (echo, send or recv)");
     const std::string mode = cli.positionals()[0];
-    const long count = std::stol(cli.value_or("count", "1"));
-    const std::chrono::milliseconds timeout{std::stol(cli.value_or("timeout-ms", "5000"))};
+    const long long count = cli.integer("count", 0, 1'000'000'000);
+    const std::chrono::milliseconds timeout{cli.integer("timeout-ms", 0, 86'400'000)};
     panohead::can::SocketCanBus bus(cli.value_or("can", "vcan0"));
     if (auto flt = cli.value("filter")) {
       const auto colon = flt->find(':');
@@ -91,7 +91,7 @@ int main(int argc, char** argv) {
     if (mode == "send") {
       if (!cli.value("id")) throw panohead::cli::UsageError("send needs --id");
       const Frame f = parse_data(cli.value_or("data", ""), parse_u32(*cli.value("id"), "--id"), cli.is_set("extended"));
-      for (long i = 0; i < std::max(count, 1L); ++i) {
+      for (long long i = 0; i < std::max(count, 1LL); ++i) {
         const Status s = bus.send(f);
         if (s != Status::ok) {
           std::cerr << "can_peer: send on " << bus.name() << " failed: " << panohead::can::to_string(s) << "\n";
@@ -101,7 +101,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (mode != "echo" && mode != "recv") throw panohead::cli::UsageError("unknown MODE '" + mode + "'");
-    for (long handled = 0; count == 0 || handled < count;) {
+    for (long long handled = 0; count == 0 || handled < count;) {
       Frame f;
       const Status s = bus.receive(f, std::chrono::duration_cast<std::chrono::microseconds>(timeout));
       if (s == Status::timeout) {

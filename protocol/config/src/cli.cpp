@@ -2,7 +2,9 @@
 
 #include "panohead/version.hpp"
 
+#include <cctype>
 #include <iomanip>
+#include <string>
 
 namespace panohead::cli {
 
@@ -79,6 +81,20 @@ std::string Parser::value_or(const std::string& name, const std::string& fallbac
 }
 
 bool Parser::is_set(const std::string& name) const { return values_.count(name) != 0; }
+
+long long Parser::integer(const std::string& name, long long lo, long long hi) const {
+  const std::string text = value_or(name, "");
+  std::size_t used = 0;
+  long long n = 0;
+  try {
+    if (!text.empty() && !std::isspace(static_cast<unsigned char>(text.front()))) n = std::stoll(text, &used, 10);
+  } catch (const std::exception&) {
+    used = 0;  // not a number, or beyond long long: both reported below
+  }
+  if (text.empty() || used != text.size() || n < lo || n > hi)
+    throw UsageError("--" + name + " '" + text + "': expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return n;
+}
 
 void Parser::print_help(std::ostream& out) const {
   out << "usage: " << program_;

@@ -66,3 +66,28 @@ TEST(Cli, AnswersHelpOrVersionForTheProgramsFirstWord) {
   EXPECT_FALSE(neither.answer_help_or_version(nout));
   EXPECT_TRUE(nout.str().empty());
 }
+
+TEST(Cli, IntegerIsBoundedAndWhole) {
+  Parser p("prog", "summary");
+  p.option("n", "N", "count").option("d", "N", "domain", "7").option("missing", "N", "unset");
+  const char* argv[] = {"prog", "--n", "42"};
+  p.parse(3, argv);
+  EXPECT_EQ(p.integer("n", 0, 100), 42);
+  EXPECT_EQ(p.integer("d", 0, 232), 7);  // the fallback counts as the value
+  EXPECT_THROW(p.integer("n", 0, 41), UsageError);
+  EXPECT_THROW(p.integer("n", 43, 100), UsageError);
+  EXPECT_THROW(p.integer("missing", 0, 1), UsageError);
+  for (const char* text : {"4x", "", "1e3", "0x10", "99999999999999999999", " 5"}) {
+    Parser q("prog", "summary");
+    q.option("n", "N", "count");
+    const char* a[] = {"prog", "--n", text};
+    q.parse(3, a);
+    try {
+      q.integer("n", -1000, 1000);
+      ADD_FAILURE() << "accepted '" << text << "'";
+    } catch (const UsageError& e) {
+      EXPECT_NE(std::string(e.what()).find("--n '"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("[-1000, 1000]"), std::string::npos) << e.what();
+    }
+  }
+}

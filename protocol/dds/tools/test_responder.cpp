@@ -181,25 +181,12 @@ int main(int argc, char** argv) {
   try {
     cli.parse(argc, argv);
     if (cli.answer_help_or_version(std::cout)) return 0;
-    auto number = [&](const char* name, long lo, long hi) {
-      const std::string v = cli.value_or(name, "");
-      std::size_t used = 0;
-      long n = 0;
-      try {
-        n = std::stol(v, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != v.size() || v.empty() || n < lo || n > hi)
-        throw panohead::cli::UsageError("--" + std::string(name) + " '" + v + "': expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-      return n;
-    };
     ServerConfig cfg;
-    cfg.domain_id = static_cast<std::uint32_t>(number("domain", 0, 232));
+    cfg.domain_id = static_cast<std::uint32_t>(cli.integer("domain", 0, 232));
     cfg.qos_file = cli.value_or("qos", "");
-    cfg.joint_state_period_ns = number("joint-state-period-us", 1000, 1'000'000) * 1000;
+    cfg.joint_state_period_ns = cli.integer("joint-state-period-us", 1000, 1'000'000) * 1000;
     cfg.software_version = "dds_test_responder";
-    FakeNeck neck(number("homing-ms", 0, 60000) * 1'000'000);
+    FakeNeck neck(cli.integer("homing-ms", 0, 60000) * 1'000'000);
 
     // Signals are taken by sigwait on the main thread; the server spins on its own thread.
     sigset_t set;

@@ -35,6 +35,9 @@ class Parser {
   std::optional<std::string> value(const std::string& name) const;
   std::string value_or(const std::string& name, const std::string& fallback) const;
   bool is_set(const std::string& name) const;
+  // The option's value (given or fallback) as a decimal integer in [lo, hi]; throws UsageError
+  // naming the option, the text and the range when it is missing, not a whole integer, or outside.
+  long long integer(const std::string& name, long long lo, long long hi) const;
   const std::vector<std::string>& positionals() const { return positionals_; }
   void print_help(std::ostream& out) const;
 
