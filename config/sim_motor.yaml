@@ -30,6 +30,7 @@ pitch_roll_motor:               # motors A and B behind the differential (identi
   backlash_deg: 0.1             # [0, 5] total play at the gear output
   gear_stiffness_nm_per_rad: 3000.0  # [10, 1e6] output-side torsional stiffness when engaged
   gear_damping_nm_s_per_rad: 3.0     # [0, 1e4] output-side damping when engaged
+  brake_holding_mnm: 0.0        # [0, 1000] spring-applied holding brake on the motor shaft, engaged while the bridge is off (0: none fitted)
 yaw_motor:                      # yaw drive: less reduction, looser gearbox (SPEC §1)
   resistance_ohm: 2.32          # [0.01, 1000]
   inductance_mh: 0.24           # [0.001, 100]
@@ -42,6 +43,7 @@ yaw_motor:                      # yaw drive: less reduction, looser gearbox (SPE
   backlash_deg: 0.3             # [0, 5]
   gear_stiffness_nm_per_rad: 3000.0  # [10, 1e6]
   gear_damping_nm_s_per_rad: 3.0     # [0, 1e4]
+  brake_holding_mnm: 0.0        # [0, 1000]
 joints:
   yaw:
     inertia_kg_m2: 0.015        # [1e-5, 10] head inertia about the yaw axis

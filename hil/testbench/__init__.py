@@ -8,6 +8,7 @@ Ground truth (input registers) and fault injection (holding registers) of the si
         tb.inject("mota", stall=True)               # jam motor A's rotor
         tb.inject("yaw", drop_permille=200)          # lose 20 % of the yaw node's frames
         tb.inject(supply_sag_v=8.0, estop_line=True) # whole-bench faults
+        tb.inject(brake_release=True)                # pull the holding brakes' release lever
         tb.clear()                                   # everything back to normal
 
 Nodes are "yaw", "mota", "motb" (or 0, 1, 2, or hil.protocol.can.Node.YAW/MOTA/MOTB).
@@ -22,7 +23,7 @@ from dataclasses import dataclass
 
 from pymodbus.client import ModbusTcpClient
 
-MAP_VERSION = 1
+MAP_VERSION = 2
 
 INPUT = {
     "map_version": 0, "clock_mode": 1, "step": 2, "time_ns": 6, "joint_angle": 10, "joint_speed": 16,
@@ -30,13 +31,13 @@ INPUT = {
     "sync_gaps": 30, "tx_errors": 32, "motor_base": 40, "motor_stride": 24, "m_angle": 0, "m_speed": 2, "m_current": 4,
     "m_applied_v": 6, "m_gear_torque": 8, "m_encoder_count": 10, "m_reported": 12, "m_state": 13, "m_faults": 14,
     "m_stops": 15, "m_frames_sent": 16, "m_commands_ok": 17, "m_crc_errors": 18, "m_stale": 19, "m_timeouts": 20,
-    "count": 112,
+    "m_brake": 21, "count": 112,
 }
 HOLDING = {
     "node_base": 0, "node_stride": 20, "n_stall": 0, "n_encoder_break": 1, "n_count_jump": 2,
     "n_glitch_permille": 3, "n_glitch_counts": 4, "n_drop_permille": 5, "n_corrupt_permille": 6,
     "n_repeat_permille": 7, "n_delay_permille": 8, "n_delay_steps": 9, "n_silent": 10, "supply_sag_mv": 60,
-    "estop_line": 61, "clear_all": 62, "count": 63,
+    "estop_line": 61, "clear_all": 62, "brake_release": 63, "count": 64,
 }
 
 NODE_INDEX = {"yaw": 0, "mota": 1, "motb": 2}
@@ -81,6 +82,7 @@ class MotorTruth:
     crc_errors: int
     stale_commands: int
     timeouts: int
+    brake_engaged: bool       # holding brake fitted (sim_motor config), drive unpowered, lever not pulled
 
 
 @dataclass(frozen=True)
@@ -145,7 +147,8 @@ def decode_truth(r) -> Truth:
             drive_state=DRIVE_STATES[state] if state < 4 else f"unknown({state})",
             faults=r[b + I["m_faults"]], stop_pos=bool(r[b + I["m_stops"]] & 1), stop_neg=bool(r[b + I["m_stops"]] & 2),
             frames_sent=r[b + I["m_frames_sent"]], commands_ok=r[b + I["m_commands_ok"]],
-            crc_errors=r[b + I["m_crc_errors"]], stale_commands=r[b + I["m_stale"]], timeouts=r[b + I["m_timeouts"]]))
+            crc_errors=r[b + I["m_crc_errors"]], stale_commands=r[b + I["m_stale"]], timeouts=r[b + I["m_timeouts"]],
+            brake_engaged=bool(r[b + I["m_brake"]])))
     c = r[I["joint_contacts"]]
     return Truth(
         step=_u64(r, I["step"]), time_ns=_u64(r, I["time_ns"]), lockstep=r[I["clock_mode"]] == 1,
@@ -232,7 +235,8 @@ class TestBench:
     def inject(self, node=None, **faults) -> None:
         """Sets faults. With a node: stall, encoder_break ('none'|'reported'|'silent'), count_jump
         (one-shot counts), glitch_permille, glitch_counts, drop_permille, corrupt_permille,
-        repeat_permille, delay_permille, delay_steps, silent. Without a node: supply_sag_v, estop_line."""
+        repeat_permille, delay_permille, delay_steps, silent. Without a node: supply_sag_v, estop_line,
+        brake_release (the holding brakes' manual release lever: the unpowered head is free)."""
         writes = []
         if node is None:
             for key, value in faults.items():
@@ -241,8 +245,8 @@ class TestBench:
                     if not 0 <= mv <= 65535:
                         raise ValueError(f"supply_sag_v {value} out of range")
                     writes.append((HOLDING["supply_sag_mv"], mv))
-                elif key == "estop_line":
-                    writes.append((HOLDING["estop_line"], int(bool(value))))
+                elif key in ("estop_line", "brake_release"):
+                    writes.append((HOLDING[key], int(bool(value))))
                 else:
                     raise ValueError(f"unknown bench-wide fault {key!r} (node faults need a node)")
         else:
@@ -275,7 +279,8 @@ class TestBench:
             raise TestBenchError(f"{self.address}: reading injection failed: {rr}")
         h = rr.registers
         if node is None:
-            return {"supply_sag_v": h[HOLDING["supply_sag_mv"]] / 1000.0, "estop_line": bool(h[HOLDING["estop_line"]])}
+            return {"supply_sag_v": h[HOLDING["supply_sag_mv"]] / 1000.0, "estop_line": bool(h[HOLDING["estop_line"]]),
+                    "brake_release": bool(h[HOLDING["brake_release"]])}
         base = HOLDING["node_base"] + HOLDING["node_stride"] * node_index(node)
         out = {}
         for key, (reg, _lo, _hi, signed) in _NODE_KEYS.items():

@@ -35,6 +35,12 @@ TEST(Registers, InjectionFromRegistersAppliesAndRangeChecks) {
   h[regs::hold::node_stride * 0 + regs::hold::n_drop_permille] = 0;
   h[regs::hold::supply_sag_mv] = 30000;
   EXPECT_NE(injection_from_registers(h.data(), regs::hold::count, 24.0, inj), "");
+  h[regs::hold::supply_sag_mv] = 0;
+  h[regs::hold::brake_release] = 1;
+  EXPECT_EQ(injection_from_registers(h.data(), regs::hold::count, 24.0, inj), "");
+  EXPECT_TRUE(inj.brake_release);
+  h[regs::hold::brake_release] = 2;
+  EXPECT_NE(injection_from_registers(h.data(), regs::hold::count, 24.0, inj).find("brake_release"), std::string::npos);
 }
 
 TEST(Registers, HostPortParsing) {

@@ -209,6 +209,39 @@ TEST(Gravity, TorqueIsMinusGradientOfPotentialAndHeadFallsOntoStop) {
   EXPECT_TRUE(plant.state().stop_min[kJointPitch]);
 }
 
+TEST(Brake, HoldsTheUnpoweredHeadReleasesWhenPoweredOrByHand) {
+  auto p = PlantParams::defaults();
+  p.motor[kMotorA].brake_holding_nm = p.motor[kMotorB].brake_holding_nm = 0.05;
+  // Drives off, brakes engaged: the head only settles into the gears' play and compliance
+  // (backlash 0.1° total) instead of falling onto the −40° stop.
+  Plant braked(p);
+  for (int k = 0; k < 5000; ++k) braked.step(PlantInputs{});
+  EXPECT_GT(braked.state().joint[kJointPitch].angle_rad, -0.1 * kDeg);
+  EXPECT_FALSE(braked.state().stop_min[kJointPitch]);
+  EXPECT_TRUE(braked.state().brake_engaged[kMotorA]);
+  EXPECT_TRUE(braked.state().brake_engaged[kMotorB]);
+  EXPECT_FALSE(braked.state().brake_engaged[kYaw]) << "no brake fitted on yaw";
+  EXPECT_EQ(braked.state().motor[kMotorA].speed_rad_s, 0.0) << "the brake sticks the shaft";
+  // The manual release lever frees the unpowered head: it falls onto its stop as without brakes.
+  PlantInputs lever;
+  lever.brakes_released_by_hand = true;
+  for (int k = 0; k < 5000; ++k) braked.step(lever);
+  EXPECT_LT(braked.state().joint[kJointPitch].angle_rad, -39.9 * kDeg);
+  EXPECT_FALSE(braked.state().brake_engaged[kMotorA]);
+  // A powered bridge releases its brake (power-off brake): the shaft is driven.
+  Plant driven(p);
+  const auto in = all_on(2.0, 2.0, 0.0, 2.0);
+  for (int k = 0; k < 200; ++k) driven.step(in);
+  EXPECT_FALSE(driven.state().brake_engaged[kMotorA]);
+  EXPECT_GT(driven.state().motor[kMotorA].speed_rad_s, 10.0);
+  // Load above the holding torque: the brake slips (it is a friction clutch, not a lock).
+  auto weak = p;
+  weak.motor[kMotorA].brake_holding_nm = weak.motor[kMotorB].brake_holding_nm = 1e-4;
+  Plant slipping(weak);
+  for (int k = 0; k < 5000; ++k) slipping.step(PlantInputs{});
+  EXPECT_LT(slipping.state().joint[kJointPitch].angle_rad, -1.0 * kDeg);
+}
+
 TEST(Drive, CurrentLimitChopsVoltageAndModesHandleSag) {
   const auto p = PlantParams::defaults();
   Plant plant(p);

@@ -64,6 +64,7 @@ void truth_to_registers(const Truth& t, std::uint16_t* r) {
     m[in::m_crc_errors] = static_cast<std::uint16_t>(mt.crc_errors);
     m[in::m_stale] = static_cast<std::uint16_t>(mt.stale_commands);
     m[in::m_timeouts] = static_cast<std::uint16_t>(mt.timeouts);
+    m[in::m_brake] = mt.brake_engaged;
   }
 }
 
@@ -106,8 +107,10 @@ std::string injection_from_registers(const std::uint16_t* h, int count, double s
   if (h[hold::supply_sag_mv] > supply_nominal_v * 1000.0) return bad("supply_sag_mv exceeds the nominal supply", -1);
   if (h[hold::estop_line] > 1) return bad("estop_line must be 0 or 1", -1);
   if (h[hold::clear_all] > 1) return bad("clear_all must be 0 or 1", -1);
+  if (h[hold::brake_release] > 1) return bad("brake_release must be 0 or 1", -1);
   out.supply_sag_v = h[hold::supply_sag_mv] * 1e-3;
   out.estop_line = h[hold::estop_line] != 0;
+  out.brake_release = h[hold::brake_release] != 0;
   return "";
 }
 
@@ -255,7 +258,7 @@ std::string register_map_json() {
     << ", \"m_state\": " << in::m_state << ", \"m_faults\": " << in::m_faults << ", \"m_stops\": " << in::m_stops
     << ", \"m_frames_sent\": " << in::m_frames_sent << ", \"m_commands_ok\": " << in::m_commands_ok
     << ", \"m_crc_errors\": " << in::m_crc_errors << ", \"m_stale\": " << in::m_stale << ", \"m_timeouts\": "
-    << in::m_timeouts << ", \"count\": " << in::count << "},\n \"holding\": {"
+    << in::m_timeouts << ", \"m_brake\": " << in::m_brake << ", \"count\": " << in::count << "},\n \"holding\": {"
     << "\"node_base\": " << hold::node_base << ", \"node_stride\": " << hold::node_stride << ", \"n_stall\": "
     << hold::n_stall << ", \"n_encoder_break\": " << hold::n_encoder_break << ", \"n_count_jump\": " << hold::n_count_jump
     << ", \"n_glitch_permille\": " << hold::n_glitch_permille << ", \"n_glitch_counts\": " << hold::n_glitch_counts
@@ -263,7 +266,7 @@ std::string register_map_json() {
     << ", \"n_repeat_permille\": " << hold::n_repeat_permille << ", \"n_delay_permille\": " << hold::n_delay_permille
     << ", \"n_delay_steps\": " << hold::n_delay_steps << ", \"n_silent\": " << hold::n_silent << ", \"supply_sag_mv\": "
     << hold::supply_sag_mv << ", \"estop_line\": " << hold::estop_line << ", \"clear_all\": " << hold::clear_all
-    << ", \"count\": " << hold::count << "}}\n";
+    << ", \"brake_release\": " << hold::brake_release << ", \"count\": " << hold::count << "}}\n";
   return s.str();
 }
 

@@ -33,6 +33,10 @@ std::string validate(const PlantParams& p) {
       e << "motor " << i << ": R, L, Kt, Ke, J and gear ratio must be positive";
       return e.str();
     }
+    if (!(m.brake_holding_nm >= 0)) {
+      e << "motor " << i << ": brake holding torque must be >= 0";
+      return e.str();
+    }
     if (m.backlash_rad < 0 || m.gear_stiffness_nm_per_rad <= 0 || m.gear_damping_nm_s_per_rad < 0) {
       e << "motor " << i << ": backlash ≥ 0, gear stiffness > 0, damping ≥ 0 required";
       return e.str();

@@ -32,7 +32,7 @@ double current_step(const MotorParams& m, double current_a, double speed_rad_s, 
   return i1;
 }
 
-void motor_mech_step(const MotorParams& m, MotorState& s, double load_nm, double h_s, bool locked) {
+void motor_mech_step(const MotorParams& m, MotorState& s, double load_nm, double h_s, bool locked, double brake_nm) {
   if (locked) {
     s.speed_rad_s = 0.0;
     return;
@@ -40,7 +40,7 @@ void motor_mech_step(const MotorParams& m, MotorState& s, double load_nm, double
   const double j = m.rotor_inertia_kg_m2;
   const double damp = 1.0 + h_s * m.viscous_nm_s_per_rad / j;
   const double w_free = (s.speed_rad_s + h_s * (m.torque_constant_nm_per_a * s.current_a - load_nm) / j) / damp;
-  const double dw_coulomb = h_s * m.coulomb_nm / j / damp;
+  const double dw_coulomb = h_s * (m.coulomb_nm + brake_nm) / j / damp;
   // Coulomb friction can stop the shaft but never reverse it (implicit stick/slip).
   s.speed_rad_s = std::abs(w_free) <= dw_coulomb ? 0.0 : w_free - std::copysign(dw_coulomb, w_free);
   s.angle_rad += h_s * s.speed_rad_s;
@@ -109,6 +109,7 @@ void Plant::step(const PlantInputs& in) {
       const auto& m = p_.motor[i];
       auto& ms = s_.motor[i];
       const auto& bc = in.bridge[i];
+      s_.brake_engaged[i] = m.brake_holding_nm > 0.0 && !bc.output_on && !in.brakes_released_by_hand;
       if (!bc.output_on) {
         ms.current_a = 0.0;  // bridge open: no current path (back-EMF below the bus voltage)
         ms.applied_v = 0.0;
@@ -117,7 +118,8 @@ void Plant::step(const PlantInputs& in) {
         ms.current_a = current_step(m, ms.current_a, ms.speed_rad_s, v, bus_v, std::max(0.0, bc.current_limit_a),
                                     decay_[i], &ms.applied_v);
       }
-      motor_mech_step(m, ms, s_.gear_torque_nm[i] / m.gear_ratio, h_, in.rotor_locked[i]);
+      motor_mech_step(m, ms, s_.gear_torque_nm[i] / m.gear_ratio, h_, in.rotor_locked[i],
+                      s_.brake_engaged[i] ? m.brake_holding_nm : 0.0);
     }
 
     // 4. Joints: gear torques through the differential, gravity, stops, bearing friction.

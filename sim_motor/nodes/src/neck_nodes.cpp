@@ -173,6 +173,7 @@ void NeckNodes::integrate(std::int64_t now_ns) {
 
   PlantInputs in;
   in.supply_sag_v = inj_.supply_sag_v;
+  in.brakes_released_by_hand = inj_.brake_release;
   const double bus_v = plant_.bus_voltage_v(inj_.supply_sag_v);
   for (int i = 0; i < kMotorCount; ++i) {
     const auto& inj = inj_.node[i];
@@ -284,6 +285,7 @@ void NeckNodes::fill_truth(Truth& t) const {
     const auto contact = stop_contact(s, i);
     m.stop_pos = contact.positive;
     m.stop_neg = contact.negative;
+    m.brake_engaged = s.brake_engaged[i];
   }
   t.bus_voltage_v = s.bus_voltage_v;
   t.estop_active = inj_.estop_line || bus_estop_;

@@ -25,6 +25,7 @@ MotorParams read_motor(const Section& s, const MotorParams& d) {
   m.backlash_rad = s.number("backlash_deg", 0, 5, d.backlash_rad / kDeg) * kDeg;
   m.gear_stiffness_nm_per_rad = s.number("gear_stiffness_nm_per_rad", 10, 1e6, d.gear_stiffness_nm_per_rad);
   m.gear_damping_nm_s_per_rad = s.number("gear_damping_nm_s_per_rad", 0, 1e4, d.gear_damping_nm_s_per_rad);
+  m.brake_holding_nm = s.number("brake_holding_mnm", 0, 1000, d.brake_holding_nm * 1e3) * 1e-3;
   return m;
 }
 

@@ -7,7 +7,7 @@
 
 namespace panohead::sim::regs {
 
-inline constexpr std::uint16_t kMapVersion = 1;
+inline constexpr std::uint16_t kMapVersion = 2;  // 2: brake_release (holding) and m_brake (input) added
 
 // ---- input registers (function 4, read-only): ground truth ----
 namespace in {
@@ -42,6 +42,7 @@ inline constexpr int m_commands_ok = 17;     // u16 (wraps)
 inline constexpr int m_crc_errors = 18;      // u16 (wraps)
 inline constexpr int m_stale = 19;           // u16 (wraps)
 inline constexpr int m_timeouts = 20;        // u16 (wraps)
+inline constexpr int m_brake = 21;           // u16 1: holding brake engaged
 inline constexpr int count = motor_base + 3 * motor_stride;  // 112
 }  // namespace in
 
@@ -63,7 +64,8 @@ inline constexpr int n_silent = 10;          // 0/1 bus-off
 inline constexpr int supply_sag_mv = 60;     // 0..nominal (mV)
 inline constexpr int estop_line = 61;        // 0/1
 inline constexpr int clear_all = 62;         // write 1: every injection back to 0; reads 0
-inline constexpr int count = 63;
+inline constexpr int brake_release = 63;     // 0/1 manual release lever of the holding brakes
+inline constexpr int count = 64;
 }  // namespace hold
 
 }  // namespace panohead::sim::regs

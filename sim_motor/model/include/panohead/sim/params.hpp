@@ -14,7 +14,8 @@ inline constexpr int kYaw = 0, kMotorA = 1, kMotorB = 2, kMotorCount = 3;
 inline constexpr int kJointYaw = 0, kJointPitch = 1, kJointRoll = 2, kJointCount = 3;
 
 // Brushed DC motor with its gearbox. Electrical: L di/dt = V − R i − Ke ω_m.
-// Mechanical (motor side): J ω̇_m = Kt i − B ω_m − τ_c sgn(ω_m) − τ_gear / N.
+// Mechanical (motor side): J ω̇_m = Kt i − B ω_m − τ_c sgn(ω_m) − τ_gear / N, with τ_c raised by
+// the holding brake's torque while the brake is engaged (a brake is a dry-friction clutch).
 struct MotorParams {
   double resistance_ohm = 2.32;
   double inductance_h = 0.24e-3;
@@ -27,6 +28,9 @@ struct MotorParams {
   double backlash_rad = 0.0017;           // total dead band at the gear output (joint side)
   double gear_stiffness_nm_per_rad = 3000.0;   // output-side torsional stiffness when engaged
   double gear_damping_nm_s_per_rad = 3.0;      // output-side damping when engaged
+  // Spring-applied (power-off) holding brake on the motor shaft: engaged while the drive's bridge
+  // is off, released while it is powered. 0: no brake fitted (the shaft coasts when unpowered).
+  double brake_holding_nm = 0.0;
 };
 
 // Joint-side (load) parameters. Stops are joint-side spring–dampers; yaw has none.

@@ -8,8 +8,9 @@
 //      a_joint = yaw (yaw motor), pitch ± roll (motors A/B, differential.hpp);
 //   2. current: exact solution of L di/dt = V − R i − Ke ω over h with ω held (unconditionally
 //      stable for any L/R), V from the bridge (voltage or duty mode), clipped by the current limit;
-//   3. motor speed: semi-implicit in viscous friction, Coulomb friction as an implicit
-//      stick/slip step (never reverses the speed), then θm += h ω (symplectic Euler);
+//   3. motor speed: semi-implicit in viscous friction, Coulomb friction (plus an engaged holding
+//      brake's torque) as an implicit stick/slip step (never reverses the speed), then θm += h ω
+//      (symplectic Euler);
 //   4. joints: J q̈ = τ_gears + τ_gravity + τ_stop − b q̇, symplectic Euler.
 #include <array>
 #include <cstdint>
@@ -31,6 +32,7 @@ struct BridgeCommand {
 struct PlantInputs {
   std::array<BridgeCommand, kMotorCount> bridge{};
   std::array<bool, kMotorCount> rotor_locked{};  // injected stall: the motor shaft is jammed
+  bool brakes_released_by_hand = false;          // test bench: the brakes' manual release lever
   double supply_sag_v = 0.0;                     // injected drop of the supply voltage
 };
 
@@ -50,6 +52,7 @@ struct PlantState {
   std::array<MotorState, kMotorCount> motor{};
   std::array<JointState, kJointCount> joint{};
   std::array<double, kMotorCount> gear_torque_nm{};  // at the gear outputs, acting on the load
+  std::array<bool, kMotorCount> brake_engaged{};     // holding brake fitted, bridge off, not released by hand
   std::array<bool, kJointCount> stop_max{};          // in contact with the positive stop
   std::array<bool, kJointCount> stop_min{};
   double bus_voltage_v = 24.0;
@@ -66,8 +69,10 @@ double current_step(const MotorParams& m, double current_a, double speed_rad_s, 
 // duty mode applies duty = cmd / 24 V (clamped to ±1) to the bus.
 double bridge_voltage(const BridgeCommand& c, double bus_v, double nominal_v);
 
-// One motor's mechanical sub-step (item 3): load_nm is the gear reaction on the motor shaft.
-void motor_mech_step(const MotorParams& m, MotorState& s, double load_nm, double h_s, bool locked);
+// One motor's mechanical sub-step (item 3): load_nm is the gear reaction on the motor shaft;
+// brake_nm is the holding torque of an engaged brake (0: released or none), added to the shaft's
+// Coulomb friction: it holds the shaft while the net torque stays below it, and slips above.
+void motor_mech_step(const MotorParams& m, MotorState& s, double load_nm, double h_s, bool locked, double brake_nm = 0.0);
 
 // Gravity torques on pitch and roll (see GravityParams).
 struct GravityTorque {

@@ -34,6 +34,7 @@ struct Injection {
   std::array<NodeInjection, kMotorCount> node{};
   double supply_sag_v = 0.0;
   bool estop_line = false;               // hardware E-stop line of the test bench
+  bool brake_release = false;            // manual release lever of the holding brakes (head free while unpowered)
 };
 
 struct MotorTruth {
@@ -43,6 +44,7 @@ struct MotorTruth {
   std::uint8_t drive_state = 0;          // DriveStateCode
   std::uint8_t faults = 0;               // fault_bit, live
   bool stop_pos = false, stop_neg = false;
+  bool brake_engaged = false;            // holding brake fitted, drive unpowered, lever not pulled
   std::uint32_t frames_sent = 0, commands_ok = 0, crc_errors = 0, stale_commands = 0, timeouts = 0;
 };
 
