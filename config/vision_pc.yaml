@@ -6,15 +6,20 @@ max_runtime_s: 0                     # [0, 1e7] s; stop after this long (0 = unt
 parallel_cameras: true               # segment the two cameras on two threads
 
 sources:                             # `run` only (detect reads PNG directories from its options)
-  cam1: /dev/video0                  # PNG directory (paced at fps); V4L2 devices / video files: not supported by run yet
-  cam3: /dev/video1                  # same kinds as cam1
+  cam1: /dev/video0                  # PNG directory (paired with cam3 by file name, paced at fps), or an OpenCV
+                                     #   VideoCapture source: V4L2 device index (0) or path (/dev/videoN), video file
+                                     #   (played at its own frame times), GStreamer pipeline ("... ! appsink") or URL
+  cam3: /dev/video1                  # same kind as cam1 (both directories, both files, or both live)
   spool: ""                          # path: renderer output dir to follow (docs/render.md, times.csv); "" = use cam1/cam3
-  stamps: source                     # source | arrival: frame time = the source's stamp (same clock as the neck, e.g.
-                                     #   lockstep) or CLOCK_MONOTONIC when the frame is read (renderer without lockstep)
+  stamps: source                     # source | arrival: frame time = the source's stamp (spool/PNG: times.csv, same
+                                     #   clock as the neck e.g. lockstep; video file: its frame time; live device/stream:
+                                     #   capture time on CLOCK_MONOTONIC) or CLOCK_MONOTONIC when the pair is read
   drop_late: false                   # spool: several frames pending -> process only the newest (the others reported)
   spool_poll_ms: 20                  # [1, 1000] ms between reads of times.csv (and the longest wait on DDS)
-  pair_tolerance_ms: 40              # [0, 1000] ms; cam1/cam3 frames further apart are not a pair (camera sources;
-                                     #   unused until run reads cameras: spool/PNG frames pair by name)
+  pair_tolerance_ms: 40              # [0, 1000] ms; VideoCapture sources: cam1/cam3 frames whose stamps differ more
+                                     #   are not a pair (reported "mismatched", skipped); spool/PNG frames pair by name
+  pair_max_wait_ms: 500              # [0, 10000] ms; a frame waits at most this long (in its own stream's time) for
+                                     #   the other camera's frame (a stalled camera), then it is reported and skipped
   fps: 6.0                           # [0.1, 120] Hz; requested from cameras, assumed for sources without stamps
 
 panorama:                            # segmentation works in a low-res cylindrical panorama per camera

@@ -13,11 +13,26 @@ target_include_directories(panohead_perception PUBLIC include)
 target_link_libraries(panohead_perception PUBLIC panohead_geometry panohead_config ${OpenCV_LIBS} Eigen3::Eigen Threads::Threads)
 panohead_warnings(panohead_perception)
 
+# Frame sources of `run` (I/O: spool, PNG directories, OpenCV VideoCapture) and the pure stamp pairer.
+add_library(panohead_perception_sources src/frame_pairing.cpp src/sources.cpp)
+target_link_libraries(panohead_perception_sources PUBLIC panohead_perception PRIVATE opencv_imgcodecs opencv_videoio)
+panohead_warnings(panohead_perception_sources)
+
 add_library(panohead_perception_commands src/commands.cpp src/run_process.cpp)
 target_include_directories(panohead_perception_commands PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../src)
-target_link_libraries(panohead_perception_commands PUBLIC panohead_config panohead_perception PRIVATE panohead_neck_client opencv_imgcodecs opencv_videoio)
+target_link_libraries(panohead_perception_commands PUBLIC panohead_config panohead_perception PRIVATE panohead_perception_sources panohead_neck_client opencv_imgcodecs opencv_videoio)
 panohead_warnings(panohead_perception_commands)
 
 panohead_add_gtest(perception_test
   SOURCES tests/motion2d_test.cpp tests/segmentation_test.cpp tests/attention_test.cpp tests/ego_motion_test.cpp
   LIBS panohead_perception)
+
+panohead_add_gtest(perception_sources_test
+  SOURCES tests/frame_pairing_test.cpp tests/video_source_test.cpp
+  LIBS panohead_perception_sources opencv_videoio opencv_imgcodecs)
+# Writes PNG sequences into MJPG AVIs and reads videos back with VideoCapture (pytest helper).
+if(PANOHEAD_BUILD_TESTS)
+  add_executable(perception_video_tool tests/video_tool.cpp)
+  panohead_warnings(perception_video_tool)
+  target_link_libraries(perception_video_tool PRIVATE ${OpenCV_LIBS})
+endif()

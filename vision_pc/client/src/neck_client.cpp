@@ -95,6 +95,12 @@ struct NeckClient::Impl {
   std::atomic<std::int64_t> last_js_rx_ns{0};
   std::atomic<std::uint64_t> joint_states{0};
   std::map<std::uint32_t, ReplyInfo> replies;
+  struct Pending {
+    unsigned short kind = 0;
+    std::uint32_t seq = 0;
+    std::int64_t deadline_ns = 0;
+  };
+  std::optional<Pending> pending;  // the one outstanding request
   std::optional<StatusInfo> status;
   bool status_fresh = false;  // a status arrived after our last request
   std::int64_t last_rx_ns = 0;
@@ -230,8 +236,9 @@ struct NeckClient::Impl {
     return h;
   }
 
-  // Sends one request and waits for its reply (nothing: timed out — never resent blindly).
-  std::optional<ReplyInfo> request(unsigned short kind) {
+  // Writes one request; its reply is taken by a later poll() (check_pending), so the frame loop
+  // never waits for the server. One request at a time; never resent blindly.
+  std::uint32_t send_request(unsigned short kind) {
     panohead_Request rq{};
     rq.header = header();
     std::memcpy(rq.client_id, id.data(), 16);
@@ -242,22 +249,62 @@ struct NeckClient::Impl {
     check(dds_write(w_req, &rq), "dds_write(request)");
     ++counters.requests;
     status_fresh = false;
+    return rq.header.sequence_number;
+  }
+
+  void issue(unsigned short kind) { pending = Pending{kind, send_request(kind), clock() + cfg.reply_timeout_ns}; }
+
+  // The reply of `sequence` if it has arrived (older replies, of timed-out requests, are dropped).
+  std::optional<ReplyInfo> take_reply(std::uint32_t sequence) {
+    const auto it = replies.find(sequence);
+    if (it == replies.end()) return std::nullopt;
+    ReplyInfo r = it->second;
+    replies.clear();
+    ++counters.replies;
+    return r;
+  }
+
+  void log_timeout(unsigned short kind) {
+    ++counters.timeouts;
+    log(std::string(kind_name(kind)) + ": no reply within " + ms_text(cfg.reply_timeout_ns));
+  }
+
+  // Only for RELEASE_CONTROL on the way out: sends and waits for the reply (bounded).
+  std::optional<ReplyInfo> request_blocking(unsigned short kind) {
+    pending.reset();
+    const std::uint32_t sent_seq = send_request(kind);
     const std::int64_t deadline = clock() + cfg.reply_timeout_ns;
     for (;;) {
       drain();
-      if (auto it = replies.find(rq.header.sequence_number); it != replies.end()) {
-        ReplyInfo r = it->second;
-        replies.clear();  // older replies (timed-out requests) are of no use any more
-        ++counters.replies;
-        return r;
-      }
+      if (auto r = take_reply(sent_seq)) return r;
       const std::int64_t left = deadline - clock();
       if (left <= 0) break;
       wait(left);
     }
-    ++counters.timeouts;
-    log(std::string(kind_name(kind)) + ": no reply within " + ms_text(cfg.reply_timeout_ns));
+    log_timeout(kind);
     return std::nullopt;
+  }
+
+  // The outstanding request: its reply (or its timeout) ends it and is acted on. True while a
+  // request is (or was just) outstanding: nothing else is decided in this poll.
+  bool check_pending(std::int64_t now) {
+    if (!pending) return false;
+    std::optional<ReplyInfo> r = take_reply(pending->seq);
+    if (!r && now < pending->deadline_ns) return true;
+    const unsigned short kind = pending->kind;
+    pending.reset();
+    if (!r) log_timeout(kind);
+    on_reply(kind, r, now);
+    return true;
+  }
+
+  void on_reply(unsigned short kind, const std::optional<ReplyInfo>& r, std::int64_t now) {
+    if (!accepted(kind, r, now) || kind != panohead_REQ_TAKE_CONTROL) return;
+    owned = true;
+    ++counters.control_taken;
+    log("control taken (client id " + id_text(id.data()) + ")");
+    set_state(LinkState::preparing);
+    last_once.clear();
   }
 
   void retry_later(std::int64_t now, const std::string& why) {
@@ -304,6 +351,7 @@ struct NeckClient::Impl {
             " or no request reader matched); stopped streaming, waiting for it");
         set_state(LinkState::waiting_server);
         owned = false;
+        pending.reset();  // its reply will not come, or no longer matters
         wait_log_ns = now + backoff_ns;
       } else if (now >= wait_log_ns) {
         log("neck controller not found on DDS domain " + std::to_string(cfg.domain_id) + "; still waiting (next message in " + ms_text(backoff_ns) + ")");
@@ -319,6 +367,7 @@ struct NeckClient::Impl {
       next_action_ns = now;
       last_once.clear();
     }
+    if (check_pending(now)) return;
     if (now < next_action_ns) return;
     if (owned && status_fresh && (!status->has_owner || status->owner != id)) {
       log(std::string("lost control of the neck (owner now ") + (status->has_owner ? id_text(status->owner.data()) : "none") +
@@ -327,13 +376,7 @@ struct NeckClient::Impl {
       set_state(LinkState::taking_control);
     }
     if (!owned) {
-      if (accepted(panohead_REQ_TAKE_CONTROL, request(panohead_REQ_TAKE_CONTROL), now)) {
-        owned = true;
-        ++counters.control_taken;
-        log("control taken (client id " + id_text(id.data()) + ")");
-        set_state(LinkState::preparing);
-        last_once.clear();
-      }
+      issue(panohead_REQ_TAKE_CONTROL);
       return;
     }
     if (!status_fresh) return;  // decide on the status that follows our last request
@@ -345,11 +388,11 @@ struct NeckClient::Impl {
           log(std::string("neck in ") + mode_name(s.mode) + (s.faults.empty() ? "" : ": " + s.faults) + "; stopped streaming" +
               (cfg.auto_reset_fault && s.mode == panohead_FAULT ? ", sending RESET_FAULT" : ""));
         set_state(LinkState::fault);
-        if (cfg.auto_reset_fault && s.mode == panohead_FAULT) accepted(panohead_REQ_RESET_FAULT, request(panohead_REQ_RESET_FAULT), now);
+        if (cfg.auto_reset_fault && s.mode == panohead_FAULT) issue(panohead_REQ_RESET_FAULT);
         return;
       case panohead_DISABLED:
         set_state(LinkState::preparing);
-        if (cfg.enable_on_start) accepted(panohead_REQ_ENABLE, request(panohead_REQ_ENABLE), now);
+        if (cfg.enable_on_start) issue(panohead_REQ_ENABLE);
         else once("disabled", "neck DISABLED and enable_on_start is false: waiting for an operator to ENABLE");
         return;
       case panohead_HOMING:
@@ -360,7 +403,7 @@ struct NeckClient::Impl {
     }
     if (!s.homed) {
       set_state(LinkState::preparing);
-      if (cfg.home_on_start) accepted(panohead_REQ_HOME, request(panohead_REQ_HOME), now);
+      if (cfg.home_on_start) issue(panohead_REQ_HOME);
       else once("unhomed", "neck not homed and home_on_start is false: waiting for an operator to HOME");
       return;
     }
@@ -400,6 +443,8 @@ void NeckClient::poll(std::int64_t wait_ns) {
     std::lock_guard lock(impl_->track_mutex);
     if (!impl_->listener_error.empty()) throw ClientError(impl_->listener_error);
   }
+  // An outstanding request's deadline bounds the wait (its timeout is acted on in time).
+  if (impl_->pending) wait_ns = std::min(wait_ns, impl_->pending->deadline_ns - impl_->clock());
   impl_->wait(wait_ns);
   impl_->drain();
   impl_->step();
@@ -427,7 +472,7 @@ void NeckClient::release() {
   impl_->owned = false;
   impl_->set_state(LinkState::waiting_server);
   if (!impl_->server_present(impl_->clock())) return;
-  if (auto r = impl_->request(panohead_REQ_RELEASE_CONTROL))
+  if (auto r = impl_->request_blocking(panohead_REQ_RELEASE_CONTROL))
     impl_->log(std::string("RELEASE_CONTROL: ") + code_name(r->code) + (r->message.empty() ? "" : " (" + r->message + ")"));
 }
 

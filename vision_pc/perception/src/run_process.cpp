@@ -6,11 +6,8 @@
 #include <atomic>
 #include <cmath>
 #include <csignal>
-#include <deque>
-#include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <sstream>
@@ -20,6 +17,7 @@
 #include "panohead/config.hpp"
 #include "panohead/geometry/rig.hpp"
 #include "panohead/perception/detect_io.hpp"
+#include "panohead/perception/sources.hpp"
 #include "panohead/vision/gaze.hpp"
 #include "panohead/vision/neck_client.hpp"
 
@@ -39,6 +37,7 @@ VisionConfig read_vision_config(const std::string& path) {
   c.drop_late = src.boolean("drop_late", c.drop_late);
   c.spool_poll_ms = src.number("spool_poll_ms", 1.0, 1000.0, c.spool_poll_ms);
   c.pair_tolerance_ms = src.number("pair_tolerance_ms", 0.0, 1000.0, c.pair_tolerance_ms);
+  c.pair_max_wait_ms = src.number("pair_max_wait_ms", 0.0, 10000.0, c.pair_max_wait_ms);
   c.fps = src.number("fps", 0.1, 120.0, c.fps);
   const auto dds = root.section("dds");
   c.domain_id = static_cast<int>(dds.integer("domain_id", 0, 232, c.domain_id));
@@ -72,61 +71,6 @@ std::int64_t monotonic_ns() {
 }
 
 void log_line(const std::string& msg) { std::cerr << "vision_pc: " << msg << std::endl; }
-
-// Renderer spool (docs/render.md): follows DIR/times.csv, the commit point of each frame; only
-// newline-terminated lines are taken, so every file of a listed frame is complete.
-class SpoolSource {
- public:
-  explicit SpoolSource(std::string dir) : dir_(std::move(dir)) {}
-
-  // New complete frames since the last call (reports malformed lines and skips them).
-  std::vector<perception::FramePair> poll() {
-    std::vector<perception::FramePair> out;
-    const std::string path = dir_ + "/times.csv";
-    std::ifstream in(path, std::ios::binary);
-    if (!in) {
-      if (!waiting_logged_) log_line("spool: waiting for " + path);
-      waiting_logged_ = true;
-      return out;
-    }
-    in.seekg(static_cast<std::streamoff>(offset_));
-    std::string chunk((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    std::size_t start = 0;
-    for (std::size_t nl; (nl = chunk.find('\n', start)) != std::string::npos; start = nl + 1) {
-      std::string line = chunk.substr(start, nl - start);
-      if (!line.empty() && line.back() == '\r') line.pop_back();
-      ++line_no_;
-      if (line_no_ == 1) {
-        if (line != "frame,stamp_s") log_line("spool: " + path + " line 1: expected header 'frame,stamp_s', got '" + line + "'");
-        continue;
-      }
-      const auto comma = line.find(',');
-      double stamp_s = NAN;
-      if (comma != std::string::npos) {
-        try {
-          std::size_t used = 0;
-          stamp_s = std::stod(line.substr(comma + 1), &used);
-          if (used != line.size() - comma - 1) stamp_s = NAN;
-        } catch (const std::exception&) {
-          stamp_s = NAN;
-        }
-      }
-      if (comma == std::string::npos || comma == 0 || !std::isfinite(stamp_s) || stamp_s < 0) {
-        log_line("spool: " + path + " line " + std::to_string(line_no_) + ": malformed '" + line + "', skipped");
-        continue;
-      }
-      const std::string name = line.substr(0, comma);
-      out.push_back({name, dir_ + "/cam1/" + name + ".png", dir_ + "/cam3/" + name + ".png", std::llround(stamp_s * 1e9)});
-    }
-    offset_ += start;  // a partial last line is read again next time
-    return out;
-  }
-
- private:
-  std::string dir_;
-  std::size_t offset_ = 0, line_no_ = 0;
-  bool waiting_logged_ = false;
-};
 
 struct Timings {
   std::vector<double> read_ms, pipeline_ms, segment_ms, match_ms;
@@ -179,21 +123,20 @@ struct RunOptions {
 
 int run_loop(const VisionConfig& cfg, const RunOptions& opt) {
   const geometry::Rig rig = geometry::load_rig(cfg.calib_file);
-  // Sources: the renderer's spool, or two PNG directories paced at `fps` like a camera.
-  std::optional<SpoolSource> spool;
-  std::deque<perception::FramePair> pending;
-  bool sequence = false;
-  if (!cfg.spool.empty()) {
-    spool.emplace(cfg.spool);
-  } else if (std::filesystem::is_directory(cfg.cam1) && std::filesystem::is_directory(cfg.cam3)) {
-    auto plan = perception::plan_sequence(cfg.cam1, cfg.cam3, cfg.fps);
-    for (const auto& p : plan.problems) log_line("sources: " + p);
-    pending.assign(plan.pairs.begin(), plan.pairs.end());
-    sequence = true;
-    log_line("sources: image sequence, " + std::to_string(pending.size()) + " frame pairs (times: " + plan.times_source + ")");
-  } else {
-    log_line("sources: cam1 '" + cfg.cam1 + "' / cam3 '" + cfg.cam3 +
-             "': run reads a renderer spool (sources.spool / --spool) or two PNG directories; V4L2 devices and video files are not supported by run yet");
+  perception::SourcesConfig scfg;
+  scfg.cam1 = cfg.cam1;
+  scfg.cam3 = cfg.cam3;
+  scfg.spool = cfg.spool;
+  scfg.drop_late = cfg.drop_late;
+  scfg.spool_poll_ns = std::llround(cfg.spool_poll_ms * 1e6);
+  scfg.pair_tolerance_ns = std::llround(cfg.pair_tolerance_ms * 1e6);
+  scfg.pair_max_wait_ns = std::llround(cfg.pair_max_wait_ms * 1e6);
+  scfg.fps = cfg.fps;
+  std::unique_ptr<perception::FrameSource> source;
+  try {
+    source = perception::open_frame_source(scfg, log_line, monotonic_ns);
+  } catch (const perception::SourceError& e) {
+    log_line(e.what());
     return 2;
   }
   std::ofstream record;
@@ -224,9 +167,8 @@ int run_loop(const VisionConfig& cfg, const RunOptions& opt) {
   cv::VideoWriter video;
   bool video_on = !cfg.record_video.empty();
   Timings timings;
-  std::int64_t frames = 0, skipped = 0, sent = 0, no_pose = 0;
-  const std::int64_t start_ns = monotonic_ns(), frame_period_ns = std::llround(1e9 / cfg.fps);
-  std::int64_t next_frame_ns = start_ns;
+  std::int64_t frames = 0, sent = 0, no_pose = 0;
+  const std::int64_t start_ns = monotonic_ns();
   const std::int64_t poll_ns = std::llround(cfg.spool_poll_ms * 1e6);
   std::string stop_reason = "signal";
   for (;;) {
@@ -236,34 +178,23 @@ int run_loop(const VisionConfig& cfg, const RunOptions& opt) {
       stop_reason = "max_runtime_s";
       break;
     }
-    if (opt.max_frames > 0 && frames + skipped >= opt.max_frames) {
+    if (opt.max_frames > 0 && frames + source->counts().skipped_pairs >= opt.max_frames) {
       stop_reason = "--max-frames";
       break;
     }
-    if (sequence && pending.empty()) {
-      stop_reason = "end of the image sequence";
+    if (source->ended()) {
+      stop_reason = source->end_reason();
       break;
     }
-    client.poll(sequence ? std::clamp<std::int64_t>(next_frame_ns - now, 0, poll_ns) : (pending.empty() ? poll_ns : 0));
-    if (spool)
-      for (auto& f : spool->poll()) pending.push_back(std::move(f));
-    if (pending.empty() || (sequence && monotonic_ns() < next_frame_ns)) continue;
-    if (spool && cfg.drop_late && pending.size() > 1) {
-      log_line("spool: " + std::to_string(pending.size() - 1) + " late frame(s) skipped, up to " + pending[pending.size() - 2].name);
-      skipped += static_cast<std::int64_t>(pending.size() - 1);
-      pending.erase(pending.begin(), pending.end() - 1);
-    }
-    const perception::FramePair fp = pending.front();
-    pending.pop_front();
-    next_frame_ns += frame_period_ns;
-    const std::int64_t arrival_ns = monotonic_ns();
-    const cv::Mat img1 = cv::imread(fp.path1, cv::IMREAD_COLOR), img3 = cv::imread(fp.path3, cv::IMREAD_COLOR);
-    const double read_ms = static_cast<double>(monotonic_ns() - arrival_ns) * 1e-6;
-    if (img1.empty() || img3.empty()) {
-      log_line("frame " + fp.name + ": cannot decode " + (img1.empty() ? fp.path1 : fp.path3) + ", skipped");
-      ++skipped;
-      continue;
-    }
+    // DDS first (never blocks longer than the source lets it), then the next frame pair if due.
+    client.poll(std::clamp<std::int64_t>(source->wait_hint_ns(), 0, poll_ns));
+    std::optional<perception::SourceFrame> got = source->next();
+    if (!got) continue;
+    perception::SourceFrame& fp = *got;
+    const cv::Mat& img1 = fp.img1;
+    const cv::Mat& img3 = fp.img3;
+    const double read_ms = fp.read_ms;
+    const std::int64_t arrival_ns = fp.arrival_ns;
     const std::int64_t stamp_ns = cfg.stamps == "arrival" ? arrival_ns : fp.stamp_ns;
     const std::optional<perception::JointSample> pose = client.pose_at(stamp_ns);
     perception::FrameResult r;
@@ -271,7 +202,7 @@ int run_loop(const VisionConfig& cfg, const RunOptions& opt) {
       r = pipeline.process(img1, img3, stamp_ns, pose);
     } catch (const std::invalid_argument& e) {
       log_line("frame " + fp.name + ": " + e.what() + ", skipped");
-      ++skipped;
+      source->note_corrupt_pair();
       continue;
     }
     ++frames;
@@ -303,6 +234,9 @@ int run_loop(const VisionConfig& cfg, const RunOptions& opt) {
       o << ", \"gaze\": ";
       if (gaze) o << "{\"azimuth_rad\": " << json_number(gaze->azimuth_rad) << ", \"elevation_rad\": " << json_number(gaze->elevation_rad) << ", \"disparity_rad\": " << json_number(gaze->disparity_rad) << ", \"confidence\": " << json_number(gaze->confidence) << ", \"target_id\": " << gaze->target_id << "}";
       else o << "null";
+      const perception::SourceCounts& sc = source->counts();
+      o << ", \"source\": {\"stamp1_ns\": " << fp.stamp1_ns << ", \"stamp3_ns\": " << fp.stamp3_ns << ", \"dropped\": " << sc.dropped
+        << ", \"late\": " << sc.late << ", \"duplicate\": " << sc.duplicate << ", \"mismatched\": " << sc.mismatched << ", \"corrupt\": " << sc.corrupt << "}";
       o << ", \"sent\": " << (wrote ? "true" : "false") << ", \"link\": \"" << to_string(client.state()) << "\", \"times_ms\": {\"decode\": " << json_number(read_ms)
         << ", \"pipeline\": " << json_number(r.times.total_ms) << ", \"segmentation\": " << json_number(r.times.segment_wall_ms) << ", \"matching\": " << json_number(r.times.match_ms + r.times.track_ms) << "}}\n";
       record << o.str();
@@ -321,8 +255,11 @@ int run_loop(const VisionConfig& cfg, const RunOptions& opt) {
     }
     if (frames % 10 == 0) log_line(timings.summary());
   }
-  log_line("stopped (" + stop_reason + "): " + std::to_string(frames) + " frames processed, " + std::to_string(skipped) + " skipped, " +
+  const perception::SourceCounts& sc = source->counts();
+  log_line("stopped (" + stop_reason + "): " + std::to_string(frames) + " frames processed, " + std::to_string(sc.skipped_pairs) + " pairs skipped, " +
            std::to_string(no_pose) + " without a head pose, " + std::to_string(sent) + " gaze samples sent; " + timings.summary());
+  log_line("sources: skipped camera frames: " + std::to_string(sc.dropped) + " dropped, " + std::to_string(sc.late) + " late, " +
+           std::to_string(sc.duplicate) + " duplicate, " + std::to_string(sc.mismatched) + " mismatched, " + std::to_string(sc.corrupt) + " corrupt");
   const ClientCounters c = client.counters();
   log_line("DDS: " + std::to_string(c.control_taken) + " control takes, " + std::to_string(c.requests) + " requests, " +
            std::to_string(c.timeouts) + " timeouts, " + std::to_string(c.busy) + " BUSY, " + std::to_string(c.joint_states) + " joint states received");

@@ -12,10 +12,13 @@ struct VisionConfig {
   // sources
   std::string cam1 = "/dev/video0", cam3 = "/dev/video1";
   std::string spool;               // renderer output directory (docs/render.md); overrides cam1/cam3
+  // cam1/cam3: two PNG directories, or VideoCapture sources (V4L2 index or /dev/videoN, video
+  // files, GStreamer pipelines, URLs): perception/sources.hpp
   std::string stamps = "source";   // "source": the frames' own stamps; "arrival": CLOCK_MONOTONIC when read
   bool drop_late = false;          // spool: when several frames are pending, process only the newest
   double spool_poll_ms = 20.0;
-  double pair_tolerance_ms = 40.0;
+  double pair_tolerance_ms = 40.0;  // VideoCapture sources: cam1/cam3 stamps further apart are not a pair
+  double pair_max_wait_ms = 500.0;  // a frame waits at most this long (its stream's time) for its partner
   double fps = 6.0;
   // DDS client
   int domain_id = 0;

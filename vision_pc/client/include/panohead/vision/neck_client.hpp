@@ -68,15 +68,17 @@ class NeckClient {
   NeckClient(const NeckClient&) = delete;
   NeckClient& operator=(const NeckClient&) = delete;
 
-  // Waits up to wait_ns for data, drains joint states/status/replies and advances the state machine
-  // (may send one request and wait for its reply, at most reply_timeout_ns).
+  // Waits up to wait_ns for data, drains joint states/status/replies and advances the state machine.
+  // Never waits for a reply: it may write one request, whose reply (or its reply_timeout_ns) a
+  // later poll() acts on, so the caller's frame loop runs on while the server answers.
   void poll(std::int64_t wait_ns);
   // Head pose at an image time from the received joint states (nothing: none within the max age).
   std::optional<perception::JointSample> pose_at(std::int64_t stamp_ns) const;
   // Streams one sample (nothing = "no target", the neck holds). Sends only while streaming;
   // returns whether it was written.
   bool stream_gaze(const std::optional<GazeOut>& target);
-  // RELEASE_CONTROL if owning (waits for the reply); the state goes back to waiting_server.
+  // RELEASE_CONTROL if owning (waits for the reply, at most reply_timeout_ns: only on the way out);
+  // the state goes back to waiting_server.
   void release();
 
   LinkState state() const;
