@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <numbers>
 #include <string>
@@ -51,6 +52,23 @@ std::string json(const Stats& s) {
 }
 
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+double load_1min() {
+  double load = -1.0;
+  if (std::FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fscanf(f, "%lf", &load) != 1) load = -1.0;
+    std::fclose(f);
+  }
+  return load;
+}
+
+// CPU time of the whole process (all threads), ms: on a shared host the wall time includes waiting
+// for other processes' cores; the CPU time is what the pipeline itself costs (≤ 2 × wall on 2 cores).
+double process_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
 
 // Synthetic omni frame: every pixel's ray (geometry back-projection) samples a world texture by the
 // base-frame direction; a textured disc at (disc_az, −0.2 rad) moves in front of it.
@@ -137,7 +155,7 @@ int main(int argc, char** argv) {
   }
   // Repeat the sequence (with advancing stamps) until `frames` pairs were processed.
   pp::Pipeline pipeline(rig, pp::PipelineConfig{});
-  std::vector<double> total, seg, unwarp, ego, dom, resid, reg, match;
+  std::vector<double> total, cpu, seg, unwarp, ego, dom, resid, reg, match;
   std::size_t detections = 0;
   const double period = poses.size() > 1 ? static_cast<double>(poses[1].stamp_ns - poses[0].stamp_ns) : 1.6e8;
   for (int f = 0; f < frames; ++f) {
@@ -145,10 +163,13 @@ int main(int argc, char** argv) {
     pp::JointSample js = poses[i];
     js.stamp_ns = static_cast<std::int64_t>(f * period);
     const auto t0 = Clock::now();
+    const double cpu0 = process_cpu_ms();
     const auto r = pipeline.process(pairs[i].first, pairs[i].second, js.stamp_ns, js);
     const double ms = ms_since(t0);
+    const double cpu_ms = process_cpu_ms() - cpu0;
     if (f < 3) continue;  // warm-up: the background stack fills
     total.push_back(ms);
+    cpu.push_back(cpu_ms);
     seg.push_back(r.times.segment_wall_ms);
     unwarp.push_back(r.times.unwarp_ms);
     ego.push_back(r.times.ego_ms);
@@ -180,6 +201,8 @@ int main(int argc, char** argv) {
               source.c_str(), total.size());
   std::printf("  \"panorama\": \"%dx%d at pyramid level %d\",\n  \"threads\": %d,\n", spec.width_px, spec.height_px, spec.level, threads);
   std::printf("  \"end_to_end\": %s,\n", json(stats(total)).c_str());
+  std::printf("  \"cpu_per_pair_all_threads\": %s,\n", json(stats(cpu)).c_str());
+  std::printf("  \"host_load_1min\": %.2f,\n", load_1min());
   std::printf("  \"stages\": {\"segmentation_wall_both_cameras\": %s,\n", json(stats(seg)).c_str());
   std::printf("             \"unwarp_sum\": %s,\n             \"ego_motion_sum\": %s,\n", json(stats(unwarp)).c_str(), json(stats(ego)).c_str());
   std::printf("             \"dominant_motion_sum\": %s,\n             \"background_residual_sum\": %s,\n", json(stats(dom)).c_str(),

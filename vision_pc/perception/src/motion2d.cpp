@@ -4,12 +4,29 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
+#include <stdexcept>
+#include <string>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
 namespace panohead::perception {
 namespace {
+
+constexpr int kMaxRow = 8192;  // longest image row (stack buffer of the normal-equation sums)
+
+// Σ a·b with 8 independent partial sums, so the compiler vectorises it without reassociating.
+float dot(const float* a, const float* b, std::size_t n) {
+  float acc[8] = {};
+  std::size_t t = 0;
+  for (; t + 8 <= n; t += 8)
+    for (int l = 0; l < 8; ++l) acc[l] += a[t + l] * b[t + l];
+  float sum = 0.f;
+  for (; t < n; ++t) sum += a[t] * b[t];
+  for (float v : acc) sum += v;
+  return sum;
+}
 
 // Warp maps for the affine part at one level: map(p) = p + u(p).
 void affine_maps(const AffineIllum& m, cv::Size size, double cx, double cy, cv::Mat& mapx, cv::Mat& mapy) {
@@ -110,6 +127,9 @@ Motion2dResult estimate_dominant_motion(const cv::Mat& prev, const cv::Mat& cur,
   Motion2dResult result;
   std::vector<float> scratch;
   cv::Mat mapx, mapy, warped, wgx, wgy, gx, gy, residual, usable;
+  std::array<std::vector<float>, 8> jac;
+  std::vector<float> wts, res;
+  if (cur.cols > kMaxRow) throw std::invalid_argument("estimate_dominant_motion: rows longer than " + std::to_string(kMaxRow) + " px");
   for (int l = levels - 1; l >= 0; --l) {
     const cv::Mat& P = pp[static_cast<std::size_t>(l)];
     const cv::Mat& C = pc[static_cast<std::size_t>(l)];
@@ -147,17 +167,24 @@ Motion2dResult estimate_dominant_motion(const cv::Mat& prev, const cv::Mat& cur,
       const double sigma = robust_sigma(residual, usable, config.min_sigma, scratch);
       const double cut = config.tukey_c * sigma;
       const double inv_cut2 = 1.0 / (cut * cut);
+      // Normal equations A·d = b of the weighted Gauss–Newton step, J = ∂r/∂(a0..a5, gain, offset)
+      // (signs folded into b). Row by row: the weighted Jacobian columns go into float arrays, then
+      // the 36 entries of A's upper triangle and the 8 of b are row dot products (vectorised), summed
+      // over rows in double.
       Eigen::Matrix<double, 8, 8> A = Eigen::Matrix<double, 8, 8>::Zero();
       Eigen::Matrix<double, 8, 1> b = Eigen::Matrix<double, 8, 1>::Zero();
       std::size_t n_used = 0, n_inlier = 0;
-      Eigen::Matrix<double, 8, 1> J;
+      for (auto& col : jac) col.resize(static_cast<std::size_t>(C.cols));
+      wts.resize(static_cast<std::size_t>(C.cols));
+      res.resize(static_cast<std::size_t>(C.cols));
       for (int y = 0; y < C.rows; ++y) {
         const auto* r = residual.ptr<float>(y);
         const auto* u = usable.ptr<std::uint8_t>(y);
         const auto* w = warped.ptr<float>(y);
         const auto* ggx = wgx.ptr<float>(y);
         const auto* ggy = wgy.ptr<float>(y);
-        const double dyn = (y - cy) / s;
+        const auto dyn = static_cast<float>((y - cy) / s);
+        std::size_t k = 0;
         for (int x = (stride == 2 ? (y & 1) : 0); x < C.cols; x += stride) {
           if (!u[x]) continue;
           ++n_used;
@@ -165,12 +192,27 @@ Motion2dResult estimate_dominant_motion(const cv::Mat& prev, const cv::Mat& cur,
           const double q = rr * rr * inv_cut2;
           if (q >= 1.0) continue;
           ++n_inlier;
-          const double wt = (1.0 - q) * (1.0 - q);
-          const double dxn = (x - cx) / s;
-          const double fx = g1 * ggx[x], fy = g1 * ggy[x];
-          J << fx, fx * dxn, fx * dyn, fy, fy * dxn, fy * dyn, w[x], 1.0;
-          A.selfadjointView<Eigen::Lower>().rankUpdate(J, wt);
-          b += (wt * rr) * J;
+          const auto dxn = static_cast<float>((x - cx) / s);
+          const float fx = g1 * ggx[x], fy = g1 * ggy[x];
+          jac[0][k] = fx;
+          jac[1][k] = fx * dxn;
+          jac[2][k] = fx * dyn;
+          jac[3][k] = fy;
+          jac[4][k] = fy * dxn;
+          jac[5][k] = fy * dyn;
+          jac[6][k] = w[x];
+          jac[7][k] = 1.f;
+          wts[k] = static_cast<float>((1.0 - q) * (1.0 - q));
+          res[k] = r[x];
+          ++k;
+        }
+        if (k == 0) continue;
+        for (int a = 0; a < 8; ++a) {
+          const float* ja = jac[static_cast<std::size_t>(a)].data();
+          float wa[kMaxRow];
+          for (std::size_t t = 0; t < k; ++t) wa[t] = wts[t] * ja[t];
+          b[a] += dot(wa, res.data(), k);
+          for (int c = a; c < 8; ++c) A(c, a) += dot(wa, jac[static_cast<std::size_t>(c)].data(), k);
         }
       }
       if (n_inlier < 64) {

@@ -1,6 +1,7 @@
 #include "panohead/perception/panorama.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 #include <opencv2/imgproc.hpp>
 #include <vector>
@@ -30,6 +31,9 @@ PanoramaMap build_panorama_map(const PanoramaSpec& spec, const RayToPixel& ray_t
   m.spec = spec;
   cv::Mat mapx(spec.height_px, spec.width_px, CV_32FC1), mapy(spec.height_px, spec.width_px, CV_32FC1);
   m.valid = cv::Mat::zeros(spec.height_px, spec.width_px, CV_8UC1);
+  m.full_size = full_size;
+  m.block_xy = cv::Mat(spec.height_px, spec.width_px, CV_32SC2, cv::Scalar(-1, -1));
+  const int block = 1 << spec.level;
   // pyrDown keeps pixel centres at even source pixels: x_level = x_full / 2^level.
   const double s = std::ldexp(1.0, -spec.level);
   const double w_l = std::ceil(full_size.width * s), h_l = std::ceil(full_size.height * s);
@@ -43,6 +47,13 @@ PanoramaMap build_panorama_map(const PanoramaSpec& spec, const RayToPixel& ray_t
           u = static_cast<float>(ul);
           v = static_cast<float>(vl);
           m.valid.at<std::uint8_t>(i, j) = 255;
+          // Block of `block` pixels whose centre x0 + (block − 1)/2 is within ½ px of the ray's pixel.
+          const int x0 = static_cast<int>(std::lround((*px)[0] - 0.5 * (block - 1)));
+          const int y0 = static_cast<int>(std::lround((*px)[1] - 0.5 * (block - 1)));
+          if (x0 >= 0 && y0 >= 0 && x0 + block <= full_size.width && y0 + block <= full_size.height)
+            m.block_xy.at<cv::Vec2i>(i, j) = {x0, y0};
+          else
+            m.valid.at<std::uint8_t>(i, j) = 0;  // the block would leave the image: unseen either way
         }
       }
       mapx.at<float>(i, j) = u;
@@ -53,7 +64,48 @@ PanoramaMap build_panorama_map(const PanoramaSpec& spec, const RayToPixel& ray_t
   return m;
 }
 
+namespace {
+
+template <int kChannels, int kLevel>
+void block_average(const cv::Mat& src, const PanoramaMap& map, cv::Mat& panorama) {
+  constexpr int kBlock = 1 << kLevel, kShift = 2 * kLevel, kRound = 1 << (kShift - 1);
+  panorama.create(map.spec.height_px, map.spec.width_px, CV_MAKETYPE(CV_8U, kChannels));
+  const std::size_t step = src.step[0];
+  for (int i = 0; i < panorama.rows; ++i) {
+    const auto* xy = map.block_xy.ptr<cv::Vec2i>(i);
+    auto* out = panorama.ptr<std::uint8_t>(i);
+    for (int j = 0; j < panorama.cols; ++j, out += kChannels) {
+      if (xy[j][0] < 0) {
+        for (int c = 0; c < kChannels; ++c) out[c] = 0;
+        continue;
+      }
+      const std::uint8_t* p = src.ptr<std::uint8_t>(xy[j][1]) + static_cast<std::size_t>(xy[j][0]) * kChannels;
+      int sum[kChannels] = {};
+      for (int r = 0; r < kBlock; ++r, p += step)
+        for (int k = 0; k < kBlock * kChannels; ++k) sum[k % kChannels] += p[k];
+      for (int c = 0; c < kChannels; ++c) out[c] = static_cast<std::uint8_t>((sum[c] + kRound) >> kShift);
+    }
+  }
+}
+
+template <int kChannels>
+bool block_average_at_level(const cv::Mat& src, const PanoramaMap& map, cv::Mat& panorama) {
+  switch (map.spec.level) {
+    case 1: block_average<kChannels, 1>(src, map, panorama); return true;
+    case 2: block_average<kChannels, 2>(src, map, panorama); return true;
+    case 3: block_average<kChannels, 3>(src, map, panorama); return true;
+    case 4: block_average<kChannels, 4>(src, map, panorama); return true;
+    default: return false;
+  }
+}
+
+}  // namespace
+
 void unwarp(const cv::Mat& omni_full, const PanoramaMap& map, cv::Mat& panorama) {
+  if (map.spec.level >= 1 && omni_full.size() == map.full_size && !map.block_xy.empty()) {
+    if (omni_full.type() == CV_8UC3 && block_average_at_level<3>(omni_full, map, panorama)) return;
+    if (omni_full.type() == CV_8UC1 && block_average_at_level<1>(omni_full, map, panorama)) return;
+  }
   cv::Mat reduced = omni_full, tmp;
   for (int l = 0; l < map.spec.level; ++l) {
     cv::pyrDown(reduced, tmp);
@@ -78,25 +130,42 @@ void ego_warp_maps(const PanoramaSpec& spec, const Eigen::Matrix3d& r_rel, cv::M
     }
     return;
   }
-  std::vector<double> ca(static_cast<std::size_t>(spec.width_px)), sa(ca.size());
-  for (int j = 0; j < spec.width_px; ++j) {
-    const double a = spec.col_to_azimuth(j);
-    ca[static_cast<std::size_t>(j)] = std::cos(a);
-    sa[static_cast<std::size_t>(j)] = std::sin(a);
+  // The map of a small rotation is smooth: compute it exactly on a grid every kStep pixels (as a
+  // displacement, so the 360° wrap does not break the interpolation) and interpolate bilinearly
+  // (error ≈ |∂²map|·kStep²/8, below 0.01 px for the few degrees between two frames; 2 trig calls
+  // per pixel cost ≈ 5 ms per camera at 720×154).
+  constexpr int kStep = 8;
+  const int gw = (spec.width_px + kStep - 1) / kStep + 1, gh = (spec.height_px + kStep - 2) / kStep + 1;
+  std::vector<double> gx(static_cast<std::size_t>(gw * gh)), gy(gx.size());
+  const double w = spec.width_px;
+  for (int gi = 0; gi < gh; ++gi) {
+    const int i = std::min(gi * kStep, spec.height_px - 1);
+    for (int gj = 0; gj < gw; ++gj) {
+      const int j = gj * kStep;
+      const Eigen::Vector3d d = r_rel * spec.direction(j, i);
+      const double col = spec.azimuth_to_col(std::atan2(d.y(), d.x()));
+      const double row = spec.elevation_to_row(std::atan2(d.z(), std::hypot(d.x(), d.y())));
+      gx[static_cast<std::size_t>(gi * gw + gj)] = std::remainder(col - j, w);
+      gy[static_cast<std::size_t>(gi * gw + gj)] = row - i;
+    }
   }
   for (int i = 0; i < spec.height_px; ++i) {
     auto* mx = mapx.ptr<float>(i);
     auto* my = mapy.ptr<float>(i);
-    const double e = spec.row_to_elevation(i), ce = std::cos(e), se = std::sin(e);
-    // d = R · (ce·ca, ce·sa, se): the se column is constant along the row.
-    const Eigen::Vector3d z_part = r_rel.col(2) * se;
-    const Eigen::Vector3d cx = r_rel.col(0) * ce, cy = r_rel.col(1) * ce;
+    const int gi = std::min(i / kStep, gh - 2);
+    const int i0 = gi * kStep, i1 = std::min((gi + 1) * kStep, spec.height_px - 1);
+    const double fy = i1 > i0 ? static_cast<double>(i - i0) / (i1 - i0) : 0.0;
     for (int j = 0; j < spec.width_px; ++j) {
-      const Eigen::Vector3d d = cx * ca[static_cast<std::size_t>(j)] + cy * sa[static_cast<std::size_t>(j)] + z_part;
-      const double a = std::atan2(d.y(), d.x());
-      const double el = std::atan2(d.z(), std::hypot(d.x(), d.y()));
-      mx[j] = static_cast<float>(spec.azimuth_to_col(a));
-      my[j] = static_cast<float>(spec.elevation_to_row(el));
+      const int gj = j / kStep;
+      const double fx = static_cast<double>(j - gj * kStep) / kStep;
+      const auto at = [&](const std::vector<double>& g, int r, int c) { return g[static_cast<std::size_t>(r * gw + c)]; };
+      const auto lerp2 = [&](const std::vector<double>& g) {
+        const double top = at(g, gi, gj) * (1 - fx) + at(g, gi, gj + 1) * fx;
+        const double bottom = at(g, gi + 1, gj) * (1 - fx) + at(g, gi + 1, gj + 1) * fx;
+        return top * (1 - fy) + bottom * fy;
+      };
+      mx[j] = static_cast<float>(j + lerp2(gx));
+      my[j] = static_cast<float>(i + lerp2(gy));
     }
   }
 }

@@ -33,6 +33,20 @@ struct Accum {
 
 }  // namespace
 
+std::vector<std::pair<int, int>> batcher_network(int n) {
+  // Batcher's odd–even merge sort on the next power of two; comparators that touch a padding slot
+  // (≥ n, holding +∞) never swap and are dropped.
+  std::vector<std::pair<int, int>> out;
+  int size = 1;
+  while (size < n) size <<= 1;
+  for (int p = 1; p < size; p <<= 1)
+    for (int k = p; k >= 1; k >>= 1)
+      for (int j = k % p; j + k < size; j += 2 * k)
+        for (int i = 0; i < std::min(k, size - j - k); ++i)
+          if ((i + j) / (2 * p) == (i + j + k) / (2 * p) && i + j + k < n) out.emplace_back(i + j, i + j + k);
+  return out;
+}
+
 void clean_mask(cv::Mat& mask, int close_px, int open_px) {
   const int pad = std::max(close_px, open_px) + 1;
   cv::Mat padded;
@@ -134,6 +148,7 @@ MotionSegmenter::MotionSegmenter(PanoramaSpec spec, cv::Mat valid, SegmentationC
   config_.motion.wrap_x = true;
   config_.history_frames = std::clamp(config_.history_frames, 1, 15);
   config_.min_history = std::clamp(config_.min_history, 1, config_.history_frames);
+  sorting_network_ = batcher_network(config_.history_frames);
 }
 
 void MotionSegmenter::reset() {
@@ -144,17 +159,6 @@ void MotionSegmenter::reset() {
 
 namespace {
 constexpr float kUnseen = std::numeric_limits<float>::quiet_NaN();
-
-// Sets NaN where the map's row falls outside the panorama (columns wrap, rows do not).
-void unseen_outside_rows(const cv::Mat& my, cv::Mat& img) {
-  const auto last = static_cast<float>(my.rows - 1);
-  for (int i = 0; i < my.rows; ++i) {
-    const float* yy = my.ptr<float>(i);
-    float* v = img.ptr<float>(i);
-    for (int j = 0; j < my.cols; ++j)
-      if (!(yy[j] >= 0.f && yy[j] <= last)) v[j] = kUnseen;
-  }
-}
 }  // namespace
 
 std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eigen::Matrix3d& r_base_rig, bool known_pose,
@@ -234,14 +238,56 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
       my[j] += static_cast<float>(f.y);
     }
   }
-  const double g1 = 1.0 + fit.model.gain, off = fit.model.offset;
+  // A carry below kNoMotionPx everywhere (a still head: the fit measures only noise) leaves the
+  // stack where it is, rather than blurring it with one more interpolation per frame.
+  constexpr double kNoMotionPx = 0.05;
+  double max_flow_px = 0.0;
+  for (int i = 0; i < ex.rows; i += std::max(1, ex.rows - 1))
+    for (int j = 0; j < ex.cols; j += std::max(1, ex.cols - 1))
+      max_flow_px = std::max({max_flow_px, std::fabs(static_cast<double>(ex.at<float>(i, j)) - j),
+                                std::fabs(static_cast<double>(ey.at<float>(i, j)) - i)});
+  // The corners bound an affine flow; a prediction's map is checked everywhere.
+  bool still = max_flow_px <= kNoMotionPx;
+  if (still && predict) {
+    for (int i = 0; i < ex.rows && still; ++i) {
+      const float* mx = ex.ptr<float>(i);
+      const float* my = ey.ptr<float>(i);
+      for (int j = 0; j < ex.cols; ++j)
+        if (std::fabs(mx[j] - static_cast<float>(j)) > kNoMotionPx || std::fabs(my[j] - static_cast<float>(i)) > kNoMotionPx) {
+          still = false;
+          break;
+        }
+    }
+  }
+  const auto g1 = static_cast<float>(1.0 + fit.model.gain), off = static_cast<float>(fit.model.offset);
+  const bool same_light = std::fabs(g1 - 1.f) < 1e-3f && std::fabs(off) < 0.1f;
+  cv::Mat inside_rows;  // where the map's row falls inside the panorama (columns wrap, rows do not)
+  if (!still) {
+    inside_rows.create(ey.size(), CV_8UC1);
+    const auto last = static_cast<float>(ey.rows - 1);
+    for (int i = 0; i < ey.rows; ++i) {
+      const float* yy = ey.ptr<float>(i);
+      auto* in = inside_rows.ptr<std::uint8_t>(i);
+      for (int j = 0; j < ey.cols; ++j) in[j] = yy[j] >= 0.f && yy[j] <= last;
+    }
+  }
+  cv::Mat moved, moved_mask;
   for (auto& entry : stack_) {
-    cv::Mat moved, moved_mask;
-    cv::remap(entry.gray, moved, ex, ey, cv::INTER_LINEAR, cv::BORDER_WRAP);
-    unseen_outside_rows(ey, moved);
-    moved.convertTo(entry.gray, CV_32F, g1, off);
-    cv::remap(entry.moving, moved_mask, ex, ey, cv::INTER_NEAREST, cv::BORDER_WRAP);
-    entry.moving = moved_mask;
+    if (still && same_light) continue;
+    if (!still) {
+      cv::remap(entry.gray, moved, ex, ey, cv::INTER_LINEAR, cv::BORDER_WRAP);
+      cv::remap(entry.moving, moved_mask, ex, ey, cv::INTER_NEAREST, cv::BORDER_WRAP);
+      std::swap(entry.moving, moved_mask);
+    } else {
+      moved = entry.gray;
+    }
+    entry.gray.create(moved.size(), CV_32FC1);
+    for (int i = 0; i < moved.rows; ++i) {
+      const float* src = moved.ptr<float>(i);
+      const std::uint8_t* in = still ? nullptr : inside_rows.ptr<std::uint8_t>(i);
+      float* dst = entry.gray.ptr<float>(i);
+      for (int j = 0; j < moved.cols; ++j) dst[j] = (!in || in[j]) ? g1 * src[j] + off : kUnseen;
+    }
   }
 
   // 4. Background median (selective) and normalised residual.
@@ -250,34 +296,61 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   cv::Mat background(gray.size(), CV_32FC1, cv::Scalar(kUnseen));
   if (static_cast<int>(stack_.size()) >= config_.min_history) {
     cv::Mat residual(gray.size(), CV_32FC1, cv::Scalar(0)), usable(gray.size(), CV_8UC1, cv::Scalar(0));
-    std::vector<const float*> rows(stack_.size());
-    std::vector<const std::uint8_t*> flags(stack_.size());
-    float still[16], all[16];
+    // Per-pixel medians of ≤ 15 samples, a row at a time: the still samples (and, where fewer than
+    // min_history are still, all samples) go into per-slot rows with +∞ for the missing ones, a
+    // Batcher sorting network orders every column at once (branch-free min/max over the row,
+    // vectorised), and each pixel reads its median at its own sample count.
+    // The network is built for history_frames slots: slots past the stack's current size hold +∞.
+    const std::size_t slots = static_cast<std::size_t>(config_.history_frames), w = static_cast<std::size_t>(gray.cols);
+    constexpr float kInf = std::numeric_limits<float>::infinity();
+    median_still_.resize(slots * w);
+    median_all_.resize(slots * w);
+    median_n_still_.resize(w);
+    median_n_all_.resize(w);
     const int need = config_.min_history;
     for (int i = 0; i < gray.rows; ++i) {
+      std::fill(median_n_still_.begin(), median_n_still_.end(), 0);
+      std::fill(median_n_all_.begin(), median_n_all_.end(), 0);
+      // The network moved values into every slot on the previous row: reset the unused ones.
+      std::fill(median_still_.begin() + static_cast<std::ptrdiff_t>(stack_.size() * w), median_still_.end(), kInf);
+      std::fill(median_all_.begin() + static_cast<std::ptrdiff_t>(stack_.size() * w), median_all_.end(), kInf);
       for (std::size_t k = 0; k < stack_.size(); ++k) {
-        rows[k] = stack_[k].gray.ptr<float>(i);
-        flags[k] = stack_[k].moving.ptr<std::uint8_t>(i);
+        const float* v = stack_[k].gray.ptr<float>(i);
+        const std::uint8_t* moving = stack_[k].moving.ptr<std::uint8_t>(i);
+        float* still_row = median_still_.data() + k * w;
+        float* all_row = median_all_.data() + k * w;
+        for (std::size_t j = 0; j < w; ++j) {
+          const bool seen = v[j] == v[j];  // NaN = unseen
+          const bool still = seen && !moving[j];
+          all_row[j] = seen ? v[j] : kInf;
+          still_row[j] = still ? v[j] : kInf;
+          median_n_all_[j] += seen;
+          median_n_still_[j] += still;
+        }
+      }
+      for (const auto& [a, b] : sorting_network_) {
+        for (float* buf : {median_still_.data(), median_all_.data()}) {
+          float* ra = buf + static_cast<std::size_t>(a) * w;
+          float* rb = buf + static_cast<std::size_t>(b) * w;
+          for (std::size_t j = 0; j < w; ++j) {
+            const float lo = std::min(ra[j], rb[j]), hi = std::max(ra[j], rb[j]);
+            ra[j] = lo;
+            rb[j] = hi;
+          }
+        }
       }
       const float* c = seen_gray.ptr<float>(i);
       float* r = residual.ptr<float>(i);
       float* bg = background.ptr<float>(i);
       auto* u = usable.ptr<std::uint8_t>(i);
-      for (int j = 0; j < gray.cols; ++j) {
+      for (std::size_t j = 0; j < w; ++j) {
         if (!(c[j] == c[j])) continue;
-        int n_still = 0, n_all = 0;
-        for (std::size_t k = 0; k < rows.size(); ++k) {
-          const float v = rows[k][j];
-          if (!(v == v)) continue;
-          all[n_all++] = v;
-          if (!flags[k][j]) still[n_still++] = v;
-        }
-        float* vals = n_still >= need ? still : all;
-        const int n = n_still >= need ? n_still : n_all;
+        const bool use_still = median_n_still_[j] >= need;
+        const int n = use_still ? median_n_still_[j] : median_n_all_[j];
         if (n < need) continue;
-        std::nth_element(vals, vals + n / 2, vals + n);
-        float med = vals[n / 2];
-        if (n % 2 == 0) med = 0.5f * (med + *std::max_element(vals, vals + n / 2));
+        const float* sorted = (use_still ? median_still_.data() : median_all_.data()) + j;
+        const auto at = [&](int k) { return sorted[static_cast<std::size_t>(k) * w]; };
+        const float med = n % 2 ? at(n / 2) : 0.5f * (at(n / 2 - 1) + at(n / 2));
         bg[j] = med;
         r[j] = c[j] - med;
         u[j] = 1;

@@ -4,8 +4,12 @@
 // Column j ↔ azimuth α_j = −π + (j + ½)·2π/W, row i ↔ elevation ε_i = ε_max − (i + ½)·(ε_max − ε_min)/H,
 // both seen from the camera's own viewpoint in rig axes (all mirror axes are parallel to z, so a head
 // yaw is a pure horizontal shift of the panorama). The map is precomputed once from the camera model
-// (a ray → pixel function supplied by the geometry library) for omni images reduced by `level`
-// pyrDown steps, so unwarping a frame is one small cv::remap.
+// (a ray → pixel function supplied by the geometry library). Unwarping a full-resolution frame at
+// `level` L ≥ 1 averages, for each panorama pixel, the 2^L × 2^L block of full-resolution pixels
+// centred (within ½ px) on its ray: the same anti-aliasing scale as L pyrDown steps, but only the
+// ≈ W·H·4^L pixels the panorama needs are read (a 2560×1920 frame has 4.9 M, the 720×154 panorama at
+// L = 2 reads 1.8 M) and no intermediate image is written. Other inputs (L = 0, or an image whose
+// size differs from the calibration's) take L pyrDown steps and one cv::remap.
 #include <Eigen/Core>
 #include <functional>
 #include <opencv2/core.hpp>
@@ -37,11 +41,14 @@ struct PanoramaMap {
   PanoramaSpec spec;
   cv::Mat map1, map2;  // fixed-point maps for cv::remap (from omni pixels at `level`)
   cv::Mat valid;       // CV_8UC1: 255 where the direction is seen by the mirror
+  cv::Size full_size;  // the calibration's image size
+  cv::Mat block_xy;    // CV_32SC2: top-left full-resolution pixel of each panorama pixel's block, (−1, −1) unseen
 };
 
 PanoramaMap build_panorama_map(const PanoramaSpec& spec, const RayToPixel& ray_to_pixel, cv::Size full_size);
 
-// Reduces an omni frame by spec.level pyrDown steps and unwarps it (any type cv::remap accepts).
+// Unwarps an omni frame (see above: block average for CV_8UC3 / CV_8UC1 frames of the calibration's
+// size at level ≥ 1, else spec.level pyrDown steps and a remap; any type cv::remap accepts).
 void unwarp(const cv::Mat& omni_full, const PanoramaMap& map, cv::Mat& panorama);
 
 // Panorama → panorama map that samples the previous frame where the static world seen at (col, row)

@@ -22,6 +22,7 @@
 #include <array>
 #include <cstdint>
 #include <deque>
+#include <utility>
 #include <opencv2/core.hpp>
 #include <opencv2/video/background_segm.hpp>
 #include <vector>
@@ -72,6 +73,10 @@ struct SegmentationStats {
 std::vector<Region> extract_regions(const cv::Mat& mask, const cv::Mat& score, const cv::Mat& bgr,
                                     const PanoramaSpec& spec, int min_area_px);
 
+// Comparators (i < j: min to i, max to j) of a sorting network for n values (Batcher's odd–even
+// merge sort): the background median sorts every pixel's samples with the same branch-free sequence.
+std::vector<std::pair<int, int>> batcher_network(int n);
+
 // Morphological clean-up with horizontal wrap (close then open).
 void clean_mask(cv::Mat& mask, int close_px, int open_px);
 
@@ -105,6 +110,9 @@ class MotionSegmenter {
   bool last_known_ = false;
   AffineIllum seed_{};
   cv::Mat mask_, score_, gradient_noise_;
+  std::vector<std::pair<int, int>> sorting_network_;
+  std::vector<float> median_still_, median_all_;  // per-row scratch of the background median
+  std::vector<int> median_n_still_, median_n_all_;
 };
 
 // OpenCV MOG2 on the same panoramas, with the same clean-up and region extraction: the baseline.
