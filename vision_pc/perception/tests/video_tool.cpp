@@ -1,6 +1,7 @@
 // Test helper for the pytest suites (Python here has no OpenCV):
 //   perception_video_tool write DIR OUT.avi FPS [REPEAT]  DIR/*.png (sorted) -> MJPG AVI, each frame REPEAT times
-//   perception_video_tool info FILE                        reads every frame with VideoCapture, prints JSON
+//   perception_video_tool info FILE [DIR]                  reads every frame with VideoCapture, prints JSON
+//                                                          (and writes frame k as DIR/k.png)
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
@@ -35,7 +36,7 @@ int main(int argc, char** argv) {
     std::cout << "{\"written\": " << pngs.size() * static_cast<std::size_t>(repeat) << "}\n";
     return pngs.empty() ? 1 : 0;
   }
-  if (a.size() == 2 && a[0] == "info") {
+  if ((a.size() == 2 || a.size() == 3) && a[0] == "info") {
     cv::VideoCapture cap(a[1]);
     if (!cap.isOpened()) {
       std::cout << "{\"opened\": false}\n";
@@ -46,12 +47,16 @@ int main(int argc, char** argv) {
     while (cap.read(img)) {
       if (frames == 0) width = img.cols, height = img.rows;
       if (img.cols != width || img.rows != height) width = height = -1;  // sizes differ between frames
+      if (a.size() == 3 && !cv::imwrite(a[2] + "/" + std::to_string(frames) + ".png", img)) {
+        std::cerr << "video_tool: cannot write into " << a[2] << "\n";
+        return 1;
+      }
       ++frames;
     }
     std::cout << "{\"opened\": true, \"frames\": " << frames << ", \"width\": " << width << ", \"height\": " << height
               << ", \"fps\": " << cap.get(cv::CAP_PROP_FPS) << ", \"backend\": \"" << cap.getBackendName() << "\"}\n";
     return 0;
   }
-  std::cerr << "usage: perception_video_tool write DIR OUT.avi FPS [REPEAT] | info FILE\n";
+  std::cerr << "usage: perception_video_tool write DIR OUT.avi FPS [REPEAT] | info FILE [DIR]\n";
   return 2;
 }
