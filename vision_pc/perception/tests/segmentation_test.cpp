@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <optional>
+#include <vector>
 #include <numbers>
 
 #include "panohead/perception/ego_motion.hpp"
@@ -119,6 +122,76 @@ TEST(Segmentation, RegionAcrossThe360SeamIsOneRegion) {
   EXPECT_EQ(regions[0].bbox.width, 8);
   EXPECT_NEAR(regions[0].rgb_mean[0], 30.0, 1e-9);  // RGB order out, BGR in
   EXPECT_NEAR(regions[0].rgb_var[2], 0.0, 1e-9);
+}
+
+
+TEST(Segmentation, BatcherNetworkSortsEveryInputOfEachSize) {
+  // 0–1 principle: a comparator network sorts every input iff it sorts every 0/1 input.
+  for (int n = 1; n <= 15; ++n) {
+    const auto net = batcher_network(n);
+    for (const auto& [a, b] : net) {
+      ASSERT_LT(a, b);
+      ASSERT_LT(b, n);
+    }
+    for (unsigned bits = 0; bits < (1u << n); ++bits) {
+      std::vector<int> v(static_cast<std::size_t>(n));
+      for (int k = 0; k < n; ++k) v[static_cast<std::size_t>(k)] = (bits >> k) & 1;
+      for (const auto& [a, b] : net)
+        if (v[static_cast<std::size_t>(a)] > v[static_cast<std::size_t>(b)]) std::swap(v[static_cast<std::size_t>(a)], v[static_cast<std::size_t>(b)]);
+      ASSERT_TRUE(std::is_sorted(v.begin(), v.end())) << "n = " << n << ", input bits " << bits;
+    }
+  }
+  EXPECT_EQ(batcher_network(8).size(), 19u);  // Batcher's network for 8 inputs has 19 comparators
+}
+
+TEST(Panorama, EgoWarpMapOfAGeneralRotationMatchesTheExactMap) {
+  // The map is interpolated from an 8 px grid; compare with the exact per-pixel direction mapping
+  // for a head rotation of a few degrees about every axis (more than the motion between frames).
+  PanoramaSpec spec{.width_px = 720, .height_px = 154, .elevation_min_rad = -0.66, .elevation_max_rad = 0.68, .level = 2};
+  const Eigen::Matrix3d r = head_rotation({0, 0.09, -0.05, 0.03});
+  cv::Mat mx, my;
+  ego_warp_maps(spec, r, mx, my);
+  double worst_px = 0.0;
+  for (int i = 0; i < spec.height_px; ++i)
+    for (int j = 0; j < spec.width_px; ++j) {
+      const Eigen::Vector3d d = r * spec.direction(j, i);
+      const double col = spec.azimuth_to_col(std::atan2(d.y(), d.x()));
+      const double row = spec.elevation_to_row(std::atan2(d.z(), std::hypot(d.x(), d.y())));
+      const double dcol = std::remainder(mx.at<float>(i, j) - col, spec.width_px);
+      worst_px = std::max({worst_px, std::fabs(dcol), std::fabs(my.at<float>(i, j) - row)});
+    }
+  EXPECT_LT(worst_px, 0.02);
+}
+
+TEST(Panorama, FullFrameUnwarpAveragesTheBlockUnderEachRay) {
+  // A 64×48 "omni" image seen at level 2: each panorama pixel is the mean of the 4×4 block centred
+  // (within ½ px) on its ray's pixel.
+  PanoramaSpec spec{.width_px = 16, .height_px = 4, .elevation_min_rad = -0.4, .elevation_max_rad = 0.4, .level = 2};
+  const cv::Size full(64, 48);
+  const RayToPixel ray = [](const Eigen::Vector3d& d) -> std::optional<Eigen::Vector2d> {
+    const double a = std::atan2(d.y(), d.x()), e = std::asin(d.z());
+    return Eigen::Vector2d(32.0 + 24.0 * std::cos(a) * (0.5 + e), 24.0 + 18.0 * std::sin(a) * (0.5 + e));
+  };
+  const PanoramaMap map = build_panorama_map(spec, ray, full);
+  cv::Mat img(full, CV_8UC3);
+  for (int v = 0; v < full.height; ++v)
+    for (int u = 0; u < full.width; ++u) img.at<cv::Vec3b>(v, u) = cv::Vec3b(static_cast<uchar>(2 * u), static_cast<uchar>(3 * v), static_cast<uchar>((u * v) % 256));
+  cv::Mat pano;
+  unwarp(img, map, pano);
+  ASSERT_EQ(pano.size(), cv::Size(spec.width_px, spec.height_px));
+  int checked = 0;
+  for (int i = 0; i < spec.height_px; ++i)
+    for (int j = 0; j < spec.width_px; ++j) {
+      if (!map.valid.at<uchar>(i, j)) continue;
+      const auto px = *ray(spec.direction(j, i));
+      const int x0 = static_cast<int>(std::lround(px[0] - 1.5)), y0 = static_cast<int>(std::lround(px[1] - 1.5));
+      cv::Scalar mean = cv::mean(img(cv::Rect(x0, y0, 4, 4)));
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(pano.at<cv::Vec3b>(i, j)[c], mean[c], 0.51) << i << "," << j << " channel " << c;
+      // Block centre within half a pixel of the ray: the blue channel (2u) says where it sampled.
+      EXPECT_NEAR(pano.at<cv::Vec3b>(i, j)[0], 2.0 * px[0], 2.0 * 0.5 + 0.51);
+      ++checked;
+    }
+  EXPECT_GT(checked, 40);
 }
 
 }  // namespace
