@@ -50,7 +50,16 @@ matching:                            # 1-omni ↔ 3-omni region matching
   max_depth_m: 10.0                  # [0.1, 1000] m (> min_depth_m)
 
 stereo:
-  sigma_px: 0.5                      # [0.01, 10] px; pixel noise (1σ) behind sigma_depth_m
+  sigma_px: 0.5                      # [0.01, 10] px; pixel noise (1σ) behind sigma_depth_m of the centroid depth
+  refine: true                       # full-resolution ZNCC depth inside each matched ROI (docs/perception.md)
+  refine_step_deg: 0.125             # [0.01, 2] deg; ROI sample step (≈ 1 px of a 2560×1920 frame)
+  refine_max_samples: 6000           # [100, 200000] template samples per ROI (the step grows beyond)
+  refine_search_rel: 0.35            # [0.05, 0.9] depth hypotheses over centroid depth × (1 ± this)
+  refine_hypotheses: 41              # [5, 401], odd; uniform in inverse depth
+  refine_min_zncc: 0.6               # [0, 1] weaker correlation peaks keep the centroid depth
+  refine_mask_dilate_px: 1           # [0, 10] panorama px of outline added to the ROI template
+  surface_to_centre: 0.785           # [0, 2] centre = visible surface + this × half width behind (0: surface)
+  direction: extent_centre           # centroid | extent_centre (centre of the object's vertical 3-D extent)
 
 tracking:
   gate_deg: 15.0                     # [0.5, 45] deg around the predicted direction

@@ -51,6 +51,22 @@ def row(name: str, s: Score) -> dict:
     return d
 
 
+def empty_row(name: str) -> dict:
+    """A segmenter that was not run (--only): every figure absent."""
+    return row(name, Score()) | {"f1": None, "fp_frames_per_100": None}
+
+
+def dump_frames(out_dir: Path, name: str, scores: dict[str, Score]) -> None:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for label, s in scores.items():
+        with open(out_dir / f"{name}.{label}.frames.jsonl", "w") as f:
+            for entry in s.log:
+                f.write(json.dumps(entry) + "\n")
+        verdicts = [e["attention"] for e in s.log if e["attention"] != "transient"]
+        summary = ", ".join(f"{v} {verdicts.count(v)}" for v in ("ok", "logic", "seg-miss", "seg-fp") if v in verdicts)
+        print(f"  {label} attention verdicts: {summary}", file=sys.stderr)
+
+
 def print_table(rows: list[tuple[dict, dict]]) -> None:
     print("| scenario | F1 ours / MOG2 | P ours / MOG2 | R ours / MOG2 | az err med/p95 ° | el err med/p95 ° "
           "| depth rel err med/p95 (1-3 m) | (>3 m) | attention ours / MOG2 | FP frames/100 ours / MOG2 |")
@@ -63,7 +79,7 @@ def print_table(rows: list[tuple[dict, dict]]) -> None:
               f"| {fmt(ours['depth_rel_med 1-3 m'], '.3f')} / {fmt(ours['depth_rel_p95 1-3 m'], '.3f')} "
               f"| {fmt(ours['depth_rel_med >3 m'], '.3f')} / {fmt(ours['depth_rel_p95 >3 m'], '.3f')} "
               f"| {fmt(ours['attention'])} / {fmt(mog['attention'])} "
-              f"| {ours['fp_frames_per_100']:.1f} / {mog['fp_frames_per_100']:.1f} |")
+              f"| {fmt(ours['fp_frames_per_100'], '.1f')} / {fmt(mog['fp_frames_per_100'], '.1f')} |")
 
 
 def main(argv=None) -> int:
@@ -75,6 +91,10 @@ def main(argv=None) -> int:
     ap.add_argument("--calib", default=str(REPO / "calib" / "default_rig.yaml"))
     ap.add_argument("--work", default="/tmp/panohead_eval", help="where renders and detections go")
     ap.add_argument("--json", default=None, help="also write the rows as JSON here")
+    ap.add_argument("--only", choices=("ours", "mog2"), default=None,
+                    help="run one segmenter only (the other's columns print as '-'; for iterating)")
+    ap.add_argument("--dump", default=None, metavar="DIR",
+                    help="write per-frame scoring (matches, rule group, target, attention verdict) to DIR/<scenario>.<segmenter>.frames.jsonl")
     a = ap.parse_args(argv)
     work = Path(a.work)
     work.mkdir(parents=True, exist_ok=True)
@@ -96,13 +116,18 @@ def main(argv=None) -> int:
         name = json.loads((spool / "sequence.json").read_text()).get("scenario", spool.name)
         print(f"hil.eval: {name}", file=sys.stderr)
         gts = load_gt(spool)
+        scores = {}
         try:
-            ours = score_sequence(run_detect(a.vision_pc, a.calib, spool, "ego-motion", work / f"{name}.ours.jsonl"), gts)
-            mog = score_sequence(run_detect(a.vision_pc, a.calib, spool, "mog2", work / f"{name}.mog2.jsonl"), gts)
+            for label, segmenter in (("ours", "ego-motion"), ("mog2", "mog2")):
+                if a.only in (None, label):
+                    scores[label] = score_sequence(run_detect(a.vision_pc, a.calib, spool, segmenter,
+                                                              work / f"{name}.{label}.jsonl"), gts)
         except (RuntimeError, OSError, json.JSONDecodeError) as e:
             print(f"hil.eval: {e}", file=sys.stderr)
             return 2
-        rows.append((row(name, ours), row(name, mog)))
+        if a.dump:
+            dump_frames(Path(a.dump), name, scores)
+        rows.append(tuple(row(name, scores[k]) if k in scores else empty_row(name) for k in ("ours", "mog2")))
     print_table(rows)
     if a.json:
         Path(a.json).write_text(json.dumps([{"ours": o, "mog2": m} for o, m in rows], indent=1))

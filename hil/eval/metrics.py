@@ -74,6 +74,7 @@ class Score:
     depth_rel: dict = field(default_factory=lambda: {"<1 m": [], "1-3 m": [], ">3 m": []})
     attention_ok: int = 0
     attention_n: int = 0
+    log: list = field(default_factory=list)  # one dict per scored frame (see frame_log)
 
     @property
     def precision(self) -> float | None:
@@ -102,6 +103,23 @@ class Score:
 
 def depth_bucket(d: float) -> str:
     return "<1 m" if d < 1.0 else ("1-3 m" if d <= 3.0 else ">3 m")
+
+
+def attention_failure(target_obj: dict | None, group_objs: list[dict], dets: list[dict], match_rad: float) -> str:
+    """Why a scored frame's attention is wrong, split by owner:
+    'seg-miss'   a group member was not detected (moving) at all: attention could not choose it;
+    'seg-fp'     the target is a detection that matches no rule-group member and there is no group
+                 (a false positive, or a mover remembered after the scene has none);
+    'logic'      a group member was detected, but the target is null or another object;
+    'ok'         the target is within match_rad of a group member (or null with no group)."""
+    def near(o, g):
+        return angle_between(o["azimuth_rad"], o["elevation_rad"], g["azimuth_rad"], g["elevation_rad"]) <= match_rad
+    if not group_objs:
+        return "ok" if target_obj is None else "seg-fp"
+    if target_obj is not None and any(near(target_obj, g) for g in group_objs):
+        return "ok"
+    detected = any(near(d, g) for d in dets for g in group_objs)
+    return "logic" if detected else "seg-miss"
 
 
 def score_sequence(records: list[dict], gts: dict[str, dict], match_deg: float = 3.0, min_pixels: int = 200,
@@ -134,17 +152,19 @@ def score_sequence(records: list[dict], gts: dict[str, dict], match_deg: float =
         group = rule_group(gt, margin_m, min_pixels)
         if group != last_group:
             last_group, group_since = group, t
+        entry = {"frame": rec["frame"], "stamp_s": t, "tp": len(m), "fp": fp, "fn": len(gts_pos) - len(m),
+                 "positives": [[g["id"], round(math.degrees(g["azimuth_rad"]), 2), round(math.degrees(g["elevation_rad"]), 2),
+                                round(g["depth_m"], 3)] for g in gts_pos],
+                 "detections": [[d["id"], round(math.degrees(d["azimuth_rad"]), 2), round(math.degrees(d["elevation_rad"]), 2),
+                                 round(d["depth_m"], 3)] for d in dets],
+                 "group": sorted(group), "target": rec.get("target"), "attention": "transient"}
+        s.log.append(entry)
         if t - group_since < transient_s:
             continue  # switching transient
         s.attention_n += 1
         target = rec.get("target")
-        if target is None:
-            s.attention_ok += not group
-            continue
-        obj = next((o for o in rec["objects"] if o["id"] == target), None)
-        if obj is None or not group:
-            continue
+        obj = None if target is None else next((o for o in rec["objects"] if o["id"] == target), None)
         cands = [g for g in gt["objects"] if g["id"] in group]
-        best = min(cands, key=lambda g: angle_between(obj["azimuth_rad"], obj["elevation_rad"], g["azimuth_rad"], g["elevation_rad"]))
-        s.attention_ok += angle_between(obj["azimuth_rad"], obj["elevation_rad"], best["azimuth_rad"], best["elevation_rad"]) <= match_rad
+        entry["attention"] = attention_failure(obj, cands, dets, match_rad)
+        s.attention_ok += entry["attention"] == "ok"
     return s

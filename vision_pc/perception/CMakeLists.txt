@@ -8,6 +8,7 @@ add_library(panohead_perception
   src/attention.cpp
   src/tracker.cpp
   src/pipeline.cpp
+  src/stereo_refine.cpp
   src/detect_io.cpp)
 target_include_directories(panohead_perception PUBLIC include)
 target_link_libraries(panohead_perception PUBLIC panohead_geometry panohead_config ${OpenCV_LIBS} Eigen3::Eigen Threads::Threads)
@@ -25,6 +26,7 @@ panohead_warnings(panohead_perception_commands)
 
 panohead_add_gtest(perception_test
   SOURCES tests/motion2d_test.cpp tests/segmentation_test.cpp tests/attention_test.cpp tests/ego_motion_test.cpp
+          tests/stereo_refine_test.cpp
   LIBS panohead_perception)
 
 panohead_add_gtest(perception_sources_test

@@ -87,6 +87,19 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
 
   const auto st = root.section("stereo");
   c.sigma_px = st.number("sigma_px", 0.01, 10.0, c.sigma_px);
+  c.refine.enabled = st.boolean("refine", c.refine.enabled);
+  c.surface_to_centre = st.number("surface_to_centre", 0.0, 2.0, c.surface_to_centre);
+  c.refine.step_rad = st.number("refine_step_deg", 0.01, 2.0, c.refine.step_rad / kDeg) * kDeg;
+  c.refine.max_samples = static_cast<int>(st.integer("refine_max_samples", 100, 200000, c.refine.max_samples));
+  c.refine.search_rel = st.number("refine_search_rel", 0.05, 0.9, c.refine.search_rel);
+  c.refine.hypotheses = static_cast<int>(st.integer("refine_hypotheses", 5, 401, c.refine.hypotheses));
+  if (c.refine.hypotheses % 2 == 0) st.fail("refine_hypotheses", "must be odd");
+  c.refine.min_zncc = st.number("refine_min_zncc", 0.0, 1.0, c.refine.min_zncc);
+  c.refine.mask_dilate_px = static_cast<int>(st.integer("refine_mask_dilate_px", 0, 10, c.refine.mask_dilate_px));
+  const std::string dir = st.text("direction", std::string("extent_centre"));
+  if (dir == "centroid") c.direction = PipelineConfig::Direction::kCentroid;
+  else if (dir == "extent_centre") c.direction = PipelineConfig::Direction::kExtentCentre;
+  else st.fail("direction", "must be centroid or extent_centre, not '" + dir + "'");
   c.parallel = root.boolean("parallel_cameras", c.parallel);
   return c;
 }
@@ -101,6 +114,7 @@ Pipeline::Pipeline(const geometry::Rig& rig, const PipelineConfig& config)
         return o;
       }()),
       r_hr_(rig.mounting.rotation()),
+      refiner_(stereo_, PanoramaSpec{}, config.refine),
       tracker_(config.tracker) {
   config_.attention.validate();
   // Elevation range: the mirror's valid ring (both cameras are checked below through their masks).
@@ -114,6 +128,7 @@ Pipeline::Pipeline(const geometry::Rig& rig, const PipelineConfig& config)
   spec_.level = config.panorama_level;
   const geometry::OmniCamera cams[2] = {stereo_.camera1(), stereo_.camera3()};
   const geometry::Intrinsics* k[2] = {&rig.omni1.intrinsics, &rig.omni3.intrinsics};
+  refiner_ = StereoRefiner(stereo_, spec_, config_.refine);
   for (std::size_t i = 0; i < 2; ++i) {
     maps_[i] = build_panorama_map(spec_, ray_to_pixel(cams[i]), cv::Size(k[i]->width_px, k[i]->height_px));
     if (cv::countNonZero(maps_[i].valid) == 0) throw std::invalid_argument("camera sees no valid panorama pixel");
@@ -180,6 +195,7 @@ std::vector<StereoObject> Pipeline::match(const std::vector<Region>& r1, const s
     o.elevation_rad = tri.elevation_rad;
     o.depth_m = tri.depth_m;
     o.sigma_depth_m = tri.sigma_depth_m;
+    o.point_m = tri.point_m;
     if (p1.valid() && p3.valid()) {
       const auto rect = stereo_.rectify_1desired(p1.pixel, p3.pixel);
       if (rect.valid()) o.depth_eq14_m = rect.depth_eq14_m;
@@ -187,6 +203,46 @@ std::vector<StereoObject> Pipeline::match(const std::vector<Region>& r1, const s
     out.push_back(o);
   }
   return out;
+}
+
+void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, const cv::Mat& bgr3,
+                      const cv::Mat& mask1, const cv::Mat& mask3) const {
+  const Eigen::Vector3d f2 = rig_.f2();
+  for (auto& o : objects) {
+    if (config_.refine.enabled) {
+      const auto r = refiner_.refine(bgr1, bgr3, mask1, o.r1, o.point_m);
+      if (r.valid && r.depth_m >= config_.match.min_depth_m && r.depth_m <= config_.match.max_depth_m) {
+        // From the visible surface to the object's centre, along the same 1-omni ray (round-object model).
+        const Eigen::Vector3d f1 = rig_.f1(), ray = r.point_m - f1;
+        const double d1 = std::hypot(ray.x(), ray.y());
+        const double half_width_m = 0.5 * region_median_width_rad(mask1, o.r1, spec_) * d1;
+        o.point_m = f1 + ray * ((d1 + config_.surface_to_centre * half_width_m) / std::max(1e-6, d1));
+        o.sigma_depth_m = r.sigma_depth_m;
+        o.refined = true;
+        o.zncc = r.zncc;
+      }
+    }
+    if (config_.direction == PipelineConfig::Direction::kExtentCentre) {
+      // Height of the centre of the object's vertical extent, from each camera that sees all of it.
+      const Region* reg[2] = {&o.r1, &o.r3};
+      const cv::Mat* mask[2] = {&mask1, &mask3};
+      const Eigen::Vector3d view[2] = {rig_.f1(), rig_.f3()};
+      double z_sum = 0.0;
+      int n = 0;
+      for (std::size_t c = 0; c < 2; ++c) {
+        double top = 0.0, bottom = 0.0;
+        if (!region_elevation_extent(*mask[c], maps_[c].valid, *reg[c], spec_, top, bottom)) continue;
+        const double d_c = std::hypot(o.point_m.x() - view[c].x(), o.point_m.y() - view[c].y());
+        z_sum += view[c].z() + 0.5 * d_c * (std::tan(top) + std::tan(bottom));
+        ++n;
+      }
+      if (n > 0) o.point_m.z() = z_sum / n;
+    }
+    const Eigen::Vector3d v = o.point_m - f2;
+    o.depth_m = std::hypot(v.x(), v.y());
+    o.azimuth_rad = std::atan2(v.y(), v.x());
+    o.elevation_rad = std::atan2(v.z(), o.depth_m);
+  }
 }
 
 FrameResult Pipeline::process(const cv::Mat& bgr1, const cv::Mat& bgr3, std::int64_t stamp_ns,
@@ -240,6 +296,9 @@ FrameResult Pipeline::process(const cv::Mat& bgr1, const cv::Mat& bgr3, std::int
   t0 = std::chrono::steady_clock::now();
   res.detections = match(res.regions[0], res.regions[1]);
   res.times.match_ms = elapsed_ms(t0);
+  t0 = std::chrono::steady_clock::now();
+  refine(res.detections, bgr1, bgr3, last_mask(0), last_mask(1));
+  res.times.refine_ms = elapsed_ms(t0);
 
   t0 = std::chrono::steady_clock::now();
   std::vector<Observation> obs;

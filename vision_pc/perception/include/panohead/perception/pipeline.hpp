@@ -23,6 +23,7 @@
 #include "panohead/perception/ego_motion.hpp"
 #include "panohead/perception/panorama.hpp"
 #include "panohead/perception/segmentation.hpp"
+#include "panohead/perception/stereo_refine.hpp"
 #include "panohead/perception/tracker.hpp"
 
 namespace panohead::config { class Section; }
@@ -47,6 +48,15 @@ struct PipelineConfig {
   TrackerConfig tracker;
   AttentionConfig attention;
   double sigma_px = 0.5;                // pixel noise for depth uncertainty (1σ)
+  RefineConfig refine;                  // full-resolution ZNCC depth inside each matched ROI
+  // The correlation measures the visible surface; an object's centre lies behind it. For a round
+  // object (cylinder: the mean depth of its visible surface is π/4 of the radius in front of the
+  // axis) the centre is this factor × half the region's width behind the surface (0: report the surface).
+  double surface_to_centre = 0.785;
+  // Which point of an object is reported: its regions' centroid rays, or the centre of its vertical
+  // 3-D extent (top and bottom edges of both regions at the object's depth; the centroid where the
+  // field of view cuts the region) — the silhouette's centroid lies above the centre of a person.
+  enum class Direction { kCentroid, kExtentCentre } direction = Direction::kExtentCentre;
   bool parallel = true;                 // both cameras on two threads
   // Which segmentation feeds matching: ours, or OpenCV MOG2 on the same panoramas (the baseline).
   enum class Segmenter { kEgoMotion, kMog2 } segmenter = Segmenter::kEgoMotion;
@@ -59,6 +69,9 @@ struct StereoObject {
   double azimuth_rad = 0.0, elevation_rad = 0.0;  // from F2
   double depth_m = 0.0, sigma_depth_m = 0.0;      // triangulated
   std::optional<double> depth_eq14_m;             // via 1-desired, when defined
+  Eigen::Vector3d point_m = Eigen::Vector3d::Zero();  // the reported point (rig frame)
+  bool refined = false;                           // depth from the full-resolution correlation
+  double zncc = 0.0;                              // its correlation peak (0 when not refined)
   double motion_score = 0.0;                      // mean normalised residual of the two regions
   Region r1, r3;
 };
@@ -66,7 +79,7 @@ struct StereoObject {
 struct StageTimes {
   double unwarp_ms = 0, ego_ms = 0, dominant_ms = 0, residual_ms = 0, regions_ms = 0;  // per camera, summed
   double segment_wall_ms = 0;  // wall time of steps 1–3 for both cameras (parallel)
-  double match_ms = 0, track_ms = 0, total_ms = 0;
+  double match_ms = 0, refine_ms = 0, track_ms = 0, total_ms = 0;
 };
 
 struct FrameResult {
@@ -98,6 +111,10 @@ class Pipeline {
   const cv::Mat& last_panorama(int camera) const { return pano_[static_cast<std::size_t>(camera)]; }
   // Matches regions of the two cameras (public for tests).
   std::vector<StereoObject> match(const std::vector<Region>& r1, const std::vector<Region>& r3) const;
+  // Full-resolution depth and the reported direction of matched objects (masks: the two cameras'
+  // panorama moving masks of this frame; public for tests).
+  void refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, const cv::Mat& bgr3,
+              const cv::Mat& mask1, const cv::Mat& mask3) const;
 
  private:
   PipelineConfig config_;
@@ -109,6 +126,7 @@ class Pipeline {
   std::array<std::unique_ptr<MotionSegmenter>, 2> seg_;
   std::array<std::unique_ptr<Mog2Segmenter>, 2> mog2_;
   std::array<cv::Mat, 2> pano_;
+  StereoRefiner refiner_;
   Tracker tracker_;
   AttentionState attention_;
 };

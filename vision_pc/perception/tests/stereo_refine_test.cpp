@@ -1,0 +1,218 @@
+// Full-resolution ROI depth (stereo_refine.hpp) on omni images ray-cast through the geometry
+// library's camera model: a textured surface at a known depth in front of a textured far wall.
+#include "panohead/perception/stereo_refine.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <numbers>
+#include <opencv2/imgproc.hpp>
+
+#include "panohead/geometry/unwarp.hpp"
+
+namespace pp = panohead::perception;
+namespace pg = panohead::geometry;
+
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+// Random smooth texture (blurred uniform noise, 20..235), looked up with wrap at (u, v) in texels.
+const cv::Mat& noise_texture() {
+  static const cv::Mat t = [] {
+    cv::Mat n(512, 512, CV_32FC1);
+    cv::RNG rng(12345);
+    rng.fill(n, cv::RNG::UNIFORM, 0.0, 1.0);
+    cv::GaussianBlur(n, n, cv::Size(0, 0), 1.5, 1.5, cv::BORDER_REFLECT);
+    cv::normalize(n, n, 20, 235, cv::NORM_MINMAX);
+    return n;
+  }();
+  return t;
+}
+double texture(double u, double v) {
+  const cv::Mat& t = noise_texture();
+  const int x = ((static_cast<int>(std::floor(u)) % t.cols) + t.cols) % t.cols;
+  const int y = ((static_cast<int>(std::floor(v)) % t.rows) + t.rows) % t.rows;
+  return t.at<float>(y, x);
+}
+
+// The object: part of the vertical cylinder of radius `axis_dist_m` about the 1-omni axis (the
+// refiner's depth hypothesis is exact for it), azimuth (seen from F1) within ±half_width of
+// `azimuth_rad`, heights [z_lo, z_hi]. Returns the ray parameter of the hit, or −1.
+struct Surface {
+  Eigen::Vector3d f1;
+  double axis_dist_m, azimuth_rad, half_width_rad, z_lo, z_hi;
+  double hit(const Eigen::Vector3d& o, const Eigen::Vector3d& d, Eigen::Vector3d& x) const {
+    const Eigen::Vector2d oo(o.x() - f1.x(), o.y() - f1.y()), dd(d.x(), d.y());
+    const double a = dd.squaredNorm(), b = 2 * oo.dot(dd), c = oo.squaredNorm() - axis_dist_m * axis_dist_m;
+    const double disc = b * b - 4 * a * c;
+    if (a < 1e-12 || disc < 0) return -1;
+    const double t = (-b + std::sqrt(disc)) / (2 * a);  // the far root: the camera is inside the cylinder
+    if (t <= 0) return -1;
+    x = o + t * d;
+    const double az = std::atan2(x.y() - f1.y(), x.x() - f1.x());
+    if (std::fabs(std::remainder(az - azimuth_rad, 2 * std::numbers::pi)) > half_width_rad) return -1;
+    if (x.z() < z_lo || x.z() > z_hi) return -1;
+    return t;
+  }
+};
+
+cv::Mat render(const pg::OmniCamera& cam, const Surface& s, bool flat_object) {
+  const auto& k = cam.calibration().intrinsics;
+  cv::Mat img(k.height_px, k.width_px, CV_8UC3, cv::Scalar::all(0));
+  for (int v = 0; v < k.height_px; ++v)
+    for (int u = 0; u < k.width_px; ++u) {
+      const auto bp = cam.back_project(Eigen::Vector2d(u, v));
+      if (!bp.valid()) continue;
+      Eigen::Vector3d x;
+      double g;
+      if (s.hit(cam.viewpoint(), bp.ray, x) > 0) {
+        const double az = std::atan2(x.y() - s.f1.y(), x.x() - s.f1.x());
+        g = flat_object ? 90.0 : texture(az * s.axis_dist_m * 50.0, x.z() * 50.0);  // 2 cm texels
+      } else {
+        // Far wall: a sphere of 8 m about the rig origin.
+        const Eigen::Vector3d o = cam.viewpoint(), d = bp.ray;
+        const double b = o.dot(d), c = o.squaredNorm() - 64.0;
+        const Eigen::Vector3d w = o + (-b + std::sqrt(b * b - c)) * d;
+        g = texture(std::atan2(w.y(), w.x()) * 8.0 * 60.0 + 200.0, w.z() * 60.0 + 300.0);  // 17 mm texels
+      }
+      img.at<cv::Vec3b>(v, u) = cv::Vec3b::all(static_cast<std::uint8_t>(std::clamp(g, 0.0, 255.0)));
+    }
+  return img;
+}
+
+struct Scene {
+  pg::Rig rig;
+  pg::StereoRig stereo;
+  pp::PanoramaSpec spec;
+  Surface surface;
+  cv::Mat bgr1, bgr3, mask1;
+  pp::Region r1;
+  Scene(double axis_dist_m, double azimuth_rad, bool flat_object) : rig(half_size(pg::default_rig())), stereo(rig) {
+    const auto ring = pg::PanoramaSpec::for_mirror(rig.omni1.mirror, 720, 2, pg::PanoramaProjection::kEquirectangular);
+    spec.width_px = 720;
+    spec.elevation_min_rad = ring.elevation_min_rad;
+    spec.elevation_max_rad = ring.elevation_max_rad;
+    spec.height_px = static_cast<int>(std::lround((ring.elevation_max_rad - ring.elevation_min_rad) / (0.5 * kDeg)));
+    surface = {rig.f1(), axis_dist_m, azimuth_rad, 8 * kDeg, rig.h_m - 0.9, rig.h_m + 0.2};
+    bgr1 = render(stereo.camera1(), surface, flat_object);
+    bgr3 = render(stereo.camera3(), surface, flat_object);
+    // 1-omni's panorama mask of the object (what segmentation would give) and its region.
+    mask1 = cv::Mat::zeros(spec.height_px, spec.width_px, CV_8UC1);
+    for (int i = 0; i < spec.height_px; ++i)
+      for (int j = 0; j < spec.width_px; ++j) {
+        Eigen::Vector3d x;
+        if (surface.hit(rig.f1(), spec.direction(j, i), x) > 0) mask1.at<std::uint8_t>(i, j) = 255;
+      }
+    const auto regions = pp::extract_regions(mask1, cv::Mat(), cv::Mat::zeros(mask1.size(), CV_8UC3), spec, 10);
+    if (regions.size() == 1) r1 = regions[0];
+  }
+  static pg::Rig half_size(pg::Rig r) {
+    for (auto* c : {&r.omni1, &r.omni3}) {
+      auto& k = c->intrinsics;
+      k.width_px /= 2, k.height_px /= 2;
+      k.fx_px /= 2, k.fy_px /= 2;
+      k.cx_px = (k.cx_px + 0.5) / 2 - 0.5, k.cy_px = (k.cy_px + 0.5) / 2 - 0.5;
+    }
+    return r;
+  }
+  // A point on r1's centroid ray whose horizontal distance from the 1-omni axis is d (the initial guess).
+  Eigen::Vector3d guess(double d) const {
+    const Eigen::Vector3d dir = spec.direction(r1.col, r1.row);
+    return rig.f1() + d / std::hypot(dir.x(), dir.y()) * dir;
+  }
+  double horizontal_from_f1(const Eigen::Vector3d& p) const { return std::hypot(p.x() - rig.f1().x(), p.y() - rig.f1().y()); }
+};
+
+pp::RefineConfig config_for_half_size() {
+  pp::RefineConfig c;
+  c.step_rad = 0.25 * kDeg;  // ≈ 1 px at 1280×960
+  return c;
+}
+
+}  // namespace
+
+TEST(StereoRefine, RecoversTheDepthOfATexturedSurfaceFromAWrongStart) {
+  for (const double truth : {1.2, 2.0, 3.0}) {
+    const Scene s(truth, 60 * kDeg, false);
+    ASSERT_GT(s.r1.area_px, 50.0) << "the object must be a region of the panorama";
+    const pp::StereoRefiner refiner(s.stereo, s.spec, config_for_half_size());
+    for (const double start : {0.82, 1.18}) {
+      const auto r = refiner.refine(s.bgr1, s.bgr3, s.mask1, s.r1, s.guess(start * truth));
+      ASSERT_TRUE(r.valid) << "truth " << truth << " start " << start;
+      EXPECT_NEAR(s.horizontal_from_f1(r.point_m), truth, 0.01 * truth) << "truth " << truth << " start " << start;
+      EXPECT_GT(r.zncc, 0.8);
+      EXPECT_NEAR(r.depth_m, std::hypot(r.point_m.x(), r.point_m.y()), 1e-9);  // depth is seen from the z axis
+      // σ from the correlation: positive, and the error is within a few of it or ≤ 0.5 %.
+      EXPECT_GT(r.sigma_depth_m, 0.0);
+      EXPECT_LT(r.sigma_depth_m, 0.05 * truth);
+    }
+  }
+}
+
+TEST(StereoRefine, NearTheRearEpipoleToo) {
+  // Azimuth 150° (seen from F1): the 1-omni → 3-omni baseline is steep there; still no singularity.
+  const Scene s(2.0, 150 * kDeg, false);
+  const pp::StereoRefiner refiner(s.stereo, s.spec, config_for_half_size());
+  const auto r = refiner.refine(s.bgr1, s.bgr3, s.mask1, s.r1, s.guess(2.2));
+  ASSERT_TRUE(r.valid);
+  EXPECT_NEAR(s.horizontal_from_f1(r.point_m), 2.0, 0.02);
+}
+
+TEST(StereoRefine, FlatObjectRefusedAndTrueDepthOutsideTheRangeSearchedAgain) {
+  const Scene flat(2.0, 60 * kDeg, true);
+  auto cfg = config_for_half_size();
+  cfg.mask_dilate_px = 0;  // the template holds the object only: no texture at all
+  const pp::StereoRefiner refiner(flat.stereo, flat.spec, cfg);
+  EXPECT_FALSE(refiner.refine(flat.bgr1, flat.bgr3, flat.mask1, flat.r1, flat.guess(2.0)).valid);
+
+  const Scene s(2.0, 60 * kDeg, false);
+  cfg = config_for_half_size();
+  cfg.search_rel = 0.2;
+  const pp::StereoRefiner narrow(s.stereo, s.spec, cfg);
+  // 2.0 m is outside 2.7 m ± 20 %: the peak at the near end starts a second search there, which finds it.
+  const auto again = narrow.refine(s.bgr1, s.bgr3, s.mask1, s.r1, s.guess(2.7));
+  ASSERT_TRUE(again.valid);
+  EXPECT_NEAR(s.horizontal_from_f1(again.point_m), 2.0, 0.02);
+  // From 6 m, three searches of ± 20 % (down to ≈ 3.1 m) do not reach it: refused, not a wrong depth.
+  EXPECT_FALSE(narrow.refine(s.bgr1, s.bgr3, s.mask1, s.r1, s.guess(6.0)).valid);
+  cfg.enabled = false;
+  const pp::StereoRefiner off(s.stereo, s.spec, cfg);
+  EXPECT_FALSE(off.refine(s.bgr1, s.bgr3, s.mask1, s.r1, s.guess(2.0)).valid);
+}
+
+TEST(StereoRefine, BadInputIsRefusedNotACrash) {
+  const Scene s(2.0, 60 * kDeg, false);
+  const pp::StereoRefiner refiner(s.stereo, s.spec, config_for_half_size());
+  cv::Mat gray;
+  cv::cvtColor(s.bgr1, gray, cv::COLOR_BGR2GRAY);
+  EXPECT_FALSE(refiner.refine(gray, s.bgr3, s.mask1, s.r1, s.guess(2.0)).valid);
+  EXPECT_FALSE(refiner.refine(s.bgr1, s.bgr3, cv::Mat::zeros(10, 10, CV_8UC1), s.r1, s.guess(2.0)).valid);
+  EXPECT_FALSE(refiner.refine(s.bgr1, s.bgr3, cv::Mat::zeros(s.mask1.size(), CV_8UC1), s.r1, s.guess(2.0)).valid);
+  EXPECT_FALSE(refiner.refine(s.bgr1, s.bgr3, s.mask1, s.r1, s.rig.f1()).valid) << "zero initial depth";
+}
+
+TEST(RegionElevationExtent, EdgesOfTheRegionAndCutsByTheFieldOfView) {
+  pp::PanoramaSpec spec;
+  spec.width_px = 720, spec.height_px = 100, spec.elevation_min_rad = -40 * kDeg, spec.elevation_max_rad = 10 * kDeg;
+  cv::Mat mask = cv::Mat::zeros(spec.height_px, spec.width_px, CV_8UC1);
+  mask(cv::Rect(100, 20, 10, 30)).setTo(255);  // rows 20..49
+  mask(cv::Rect(300, 5, 10, 5)).setTo(255);    // another region, elsewhere
+  auto regions = pp::extract_regions(mask, cv::Mat(), cv::Mat::zeros(mask.size(), CV_8UC3), spec, 10);
+  ASSERT_EQ(regions.size(), 2u);
+  const auto& r = regions[0].bbox.x == 100 ? regions[0] : regions[1];
+  double top = 0, bottom = 0;
+  ASSERT_TRUE(pp::region_elevation_extent(mask, cv::Mat(), r, spec, top, bottom));
+  EXPECT_NEAR(top, 10 * kDeg - 20 * 0.5 * kDeg, 1e-9);
+  EXPECT_NEAR(bottom, 10 * kDeg - 50 * 0.5 * kDeg, 1e-9);
+  // The mirror ring ends just above the region: its extent is not the object's.
+  cv::Mat valid(spec.height_px, spec.width_px, CV_8UC1, cv::Scalar(255));
+  valid.rowRange(0, 20).setTo(0);
+  EXPECT_FALSE(pp::region_elevation_extent(mask, valid, r, spec, top, bottom));
+  // Touching the panorama's last row.
+  mask(cv::Rect(100, 20, 10, 80)).setTo(255);
+  regions = pp::extract_regions(mask, cv::Mat(), cv::Mat::zeros(mask.size(), CV_8UC3), spec, 10);
+  const auto& r2 = regions[0].bbox.x == 100 ? regions[0] : regions[1];
+  EXPECT_FALSE(pp::region_elevation_extent(mask, cv::Mat(), r2, spec, top, bottom));
+}
