@@ -48,3 +48,23 @@ def test_attention_rule_is_the_nearest_movers_group_and_skips_transients():
             for k in range(4)]
     s = score_sequence(recs, gts, transient_s=0.5)
     assert s.attention_n == 2 and s.attention == 1.0  # frames at 0 and 0.25 s are the start transient
+
+
+def test_attention_verdicts_separate_segmentation_misses_from_logic_errors():
+    # Two movers at equal depth (group {20, 21}) and a far one (22).
+    objs = [(20, True, 0, 0, 2.0), (21, True, 60, 0, 2.1), (22, True, -60, 0, 4.0)]
+    gts = {f"{k}": gt(f"{k}", k * 1.0, objs) for k in range(5)}
+    recs = [
+        {"frame": "0", "objects": [det(1, 0, 0, 2.0)], "target": 1},                          # start transient
+        {"frame": "1", "objects": [det(1, 0.5, 0, 2.0)], "target": 1},                        # ok
+        {"frame": "2", "objects": [det(1, 0, 0, 2.0), det(3, -60, 0, 4.0)], "target": 3},    # group seen, far one chosen
+        {"frame": "3", "objects": [det(3, -60, 0, 4.0)], "target": 3},                       # group not detected at all
+        {"frame": "4", "objects": [det(1, 0, 0, 2.0)], "target": None},                       # group seen, no target
+    ]
+    s = score_sequence(recs, gts)
+    assert [e["attention"] for e in s.log] == ["transient", "ok", "logic", "seg-miss", "logic"]
+    assert s.attention_n == 4 and s.attention_ok == 1
+    # No mover in the scene: a target is a false positive's doing.
+    still = {"a": gt("a", 0.0, [(1, False, 0, 0, 1.0)]), "b": gt("b", 1.0, [(1, False, 0, 0, 1.0)])}
+    s = score_sequence([{"frame": f, "objects": [det(5, 30, 0, 2.0)], "target": 5} for f in ("a", "b")], still)
+    assert [e["attention"] for e in s.log] == ["transient", "seg-fp"]
