@@ -67,6 +67,10 @@ tracking:
   velocity_alpha: 0.5                # [0.01, 1] low-pass of the angular velocity
   coast_s: 0.2                       # [0, 10] s; a missed mover stays a target candidate this long
   static_keep_s: 10.0                # [0, 600] s; a stopped object is remembered (as static) this long
+  max_speed_rad_s: 3.0               # [0, 50] rad/s; gate of a track without velocity = max(gate, this × Δt)
+  stop_window_s: 0.5                 # [0, 10] s; seen but not displaced this long → stopped, not a target (0: off)
+  stop_angle_deg: 0.25               # [0, 10] deg; displacement below this is none
+  stop_depth_rel: 0.05               # [0, 1] and depth change below this × depth
 
 attention:                           # SPEC §3.6
   w_near: 1.0                        # [0, 10] weight of nearness

@@ -24,11 +24,12 @@ using perception::Pipeline;
 using perception::PipelineConfig;
 
 struct StageLog {
-  std::vector<double> total, segment, match, unwarp, ego, dominant, residual, regions;
+  std::vector<double> total, segment, match, refine, unwarp, ego, dominant, residual, regions;
   void add(const perception::StageTimes& t) {
     total.push_back(t.total_ms);
     segment.push_back(t.segment_wall_ms);
     match.push_back(t.match_ms + t.track_ms);
+    refine.push_back(t.refine_ms);
     unwarp.push_back(t.unwarp_ms);
     ego.push_back(t.ego_ms);
     dominant.push_back(t.dominant_ms);
@@ -44,7 +45,7 @@ struct StageLog {
     out << std::fixed;
     out.precision(1);
     out << "vision_pc detect: median ms per pair: total " << median(total) << " (segmentation wall " << median(segment)
-        << ", matching+tracking+attention " << median(match) << "); summed over both cameras: unwarp " << median(unwarp)
+        << ", matching+tracking+attention " << median(match) << ", full-res depth " << median(refine) << "); summed over both cameras: unwarp " << median(unwarp)
         << ", ego-motion " << median(ego) << ", dominant motion " << median(dominant) << ", background+residual "
         << median(residual) << ", regions " << median(regions) << "\n";
   }

@@ -72,6 +72,10 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
   c.tracker.velocity_alpha = t.number("velocity_alpha", 0.01, 1.0, c.tracker.velocity_alpha);
   c.tracker.coast_s = t.number("coast_s", 0.0, 10.0, c.tracker.coast_s);
   c.tracker.static_keep_s = t.number("static_keep_s", 0.0, 600.0, c.tracker.static_keep_s);
+  c.tracker.max_speed_rad_s = t.number("max_speed_rad_s", 0.0, 50.0, c.tracker.max_speed_rad_s);
+  c.tracker.stop_window_s = t.number("stop_window_s", 0.0, 10.0, c.tracker.stop_window_s);
+  c.tracker.stop_angle_rad = t.number("stop_angle_deg", 0.0, 10.0, c.tracker.stop_angle_rad / kDeg) * kDeg;
+  c.tracker.stop_depth_rel = t.number("stop_depth_rel", 0.0, 1.0, c.tracker.stop_depth_rel);
 
   const auto a = root.section("attention");
   auto& at = c.attention;
@@ -206,7 +210,7 @@ std::vector<StereoObject> Pipeline::match(const std::vector<Region>& r1, const s
 }
 
 void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, const cv::Mat& bgr3,
-                      const cv::Mat& mask1, const cv::Mat& mask3) const {
+                      const cv::Mat& mask1, const cv::Mat& mask3, const Eigen::Matrix3d& r_base_rig) const {
   const Eigen::Vector3d f2 = rig_.f2();
   for (auto& o : objects) {
     if (config_.refine.enabled) {
@@ -224,19 +228,28 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
     }
     if (config_.direction == PipelineConfig::Direction::kExtentCentre) {
       // Height of the centre of the object's vertical extent, from each camera that sees all of it.
+      // "Vertical" is the base frame's z (objects stand upright; the rig tilts with the head): the
+      // region's top and bottom edges (at its centroid azimuth) and the object's horizontal distance
+      // are taken in base axes, the centre is put back in rig axes.
       const Region* reg[2] = {&o.r1, &o.r3};
       const cv::Mat* mask[2] = {&mask1, &mask3};
       const Eigen::Vector3d view[2] = {rig_.f1(), rig_.f3()};
-      double z_sum = 0.0;
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
       int n = 0;
       for (std::size_t c = 0; c < 2; ++c) {
         double top = 0.0, bottom = 0.0;
         if (!region_elevation_extent(*mask[c], maps_[c].valid, *reg[c], spec_, top, bottom)) continue;
-        const double d_c = std::hypot(o.point_m.x() - view[c].x(), o.point_m.y() - view[c].y());
-        z_sum += view[c].z() + 0.5 * d_c * (std::tan(top) + std::tan(bottom));
+        const Eigen::Vector3d rel_b = r_base_rig * (o.point_m - view[c]);
+        const double d_c = std::hypot(rel_b.x(), rel_b.y());
+        auto base_tan_elevation = [&](double el) {
+          const Eigen::Vector3d d = r_base_rig * direction(reg[c]->azimuth_rad, el);
+          return d.z() / std::max(1e-9, std::hypot(d.x(), d.y()));
+        };
+        const double z_mid = 0.5 * d_c * (base_tan_elevation(top) + base_tan_elevation(bottom));
+        sum += view[c] + r_base_rig.transpose() * Eigen::Vector3d(rel_b.x(), rel_b.y(), z_mid);
         ++n;
       }
-      if (n > 0) o.point_m.z() = z_sum / n;
+      if (n > 0) o.point_m = sum / n;
     }
     const Eigen::Vector3d v = o.point_m - f2;
     o.depth_m = std::hypot(v.x(), v.y());
@@ -297,7 +310,7 @@ FrameResult Pipeline::process(const cv::Mat& bgr1, const cv::Mat& bgr3, std::int
   res.detections = match(res.regions[0], res.regions[1]);
   res.times.match_ms = elapsed_ms(t0);
   t0 = std::chrono::steady_clock::now();
-  refine(res.detections, bgr1, bgr3, last_mask(0), last_mask(1));
+  refine(res.detections, bgr1, bgr3, last_mask(0), last_mask(1), r_br);
   res.times.refine_ms = elapsed_ms(t0);
 
   t0 = std::chrono::steady_clock::now();

@@ -24,10 +24,13 @@ const std::vector<Track>& Tracker::update(std::span<const Observation> obs, std:
     const Track& tr = tracks_[t];
     const double since = static_cast<double>(stamp_ns - tr.last_seen_ns) * 1e-9;
     const double pa = tr.azimuth_rad + tr.az_rate_rad_s * since, pe = tr.elevation_rad + tr.el_rate_rad_s * since;
+    // Without a velocity yet (one observation) the prediction is the last direction: the gate must
+    // hold what a fast mover can travel in the meantime (a kicked ball: ≈ 20° per frame at 6 fps).
+    const double gate = tr.hits == 1 ? std::max(config_.gate_rad, config_.max_speed_rad_s * since) : config_.gate_rad;
     for (std::size_t o = 0; o < obs.size(); ++o) {
       const double ang = angle_between(pa, pe, obs[o].azimuth_rad, obs[o].elevation_rad);
       const bool depth_ok = std::fabs(obs[o].depth_m - tr.depth_m) <= config_.depth_gate_rel * std::max(tr.depth_m, 0.3);
-      if (ang <= config_.gate_rad && depth_ok) pairs.push_back({ang, t, o});
+      if (ang <= gate && depth_ok) pairs.push_back({ang, t, o});
     }
   }
   std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.cost < b.cost; });
@@ -56,6 +59,7 @@ const std::vector<Track>& Tracker::update(std::span<const Observation> obs, std:
     tr.hits += 1;
     tr.seen_now = true;
     tr.observation = static_cast<int>(p.obs);
+    tr.recent.push_back({stamp_ns, o.azimuth_rad, o.elevation_rad, o.depth_m});
   }
   for (std::size_t o = 0; o < obs.size(); ++o) {
     if (obs_used[o]) continue;
@@ -69,13 +73,25 @@ const std::vector<Track>& Tracker::update(std::span<const Observation> obs, std:
     tr.hits = 1;
     tr.seen_now = true;
     tr.observation = static_cast<int>(o);
+    tr.recent.push_back({stamp_ns, tr.azimuth_rad, tr.elevation_rad, tr.depth_m});
     tracks_.push_back(tr);
   }
   const auto keep_ns = static_cast<std::int64_t>(config_.static_keep_s * 1e9);
   std::erase_if(tracks_, [&](const Track& t) { return stamp_ns - t.last_seen_ns > keep_ns; });
   const auto coast_ns = static_cast<std::int64_t>(config_.coast_s * 1e9);
+  const auto window_ns = static_cast<std::int64_t>(config_.stop_window_s * 1e9);
   for (auto& t : tracks_) {
-    t.moving = stamp_ns - t.last_seen_ns <= coast_ns;
+    // Keep the observations of the window, plus the one just before it (it spans the whole window).
+    while (t.recent.size() > 1 && stamp_ns - t.recent[1].stamp_ns >= window_ns) t.recent.pop_front();
+    // Decided when seen; a stopped object missed for a frame stays stopped while it coasts.
+    if (t.seen_now) t.stopped = false;
+    if (window_ns > 0 && t.seen_now && stamp_ns - t.recent.front().stamp_ns >= window_ns) {
+      t.stopped = std::all_of(t.recent.begin(), t.recent.end(), [&](const TrackSample& s) {
+        return angle_between(s.azimuth_rad, s.elevation_rad, t.azimuth_rad, t.elevation_rad) <= config_.stop_angle_rad &&
+               std::fabs(s.depth_m - t.depth_m) <= config_.stop_depth_rel * t.depth_m;
+      });
+    }
+    t.moving = stamp_ns - t.last_seen_ns <= coast_ns && !t.stopped;
     if (!t.moving) t.speed_rad_s = 0.0;
   }
   return tracks_;

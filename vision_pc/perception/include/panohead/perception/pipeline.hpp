@@ -54,8 +54,9 @@ struct PipelineConfig {
   // axis) the centre is this factor × half the region's width behind the surface (0: report the surface).
   double surface_to_centre = 0.785;
   // Which point of an object is reported: its regions' centroid rays, or the centre of its vertical
-  // 3-D extent (top and bottom edges of both regions at the object's depth; the centroid where the
-  // field of view cuts the region) — the silhouette's centroid lies above the centre of a person.
+  // (base-frame z) 3-D extent (top and bottom edges of both regions at the object's depth; the
+  // centroid where the field of view cuts the region) — a person's silhouette centroid lies 2–6°
+  // above its centre (perfect masks, 1.7–3 m).
   enum class Direction { kCentroid, kExtentCentre } direction = Direction::kExtentCentre;
   bool parallel = true;                 // both cameras on two threads
   // Which segmentation feeds matching: ours, or OpenCV MOG2 on the same panoramas (the baseline).
@@ -112,9 +113,10 @@ class Pipeline {
   // Matches regions of the two cameras (public for tests).
   std::vector<StereoObject> match(const std::vector<Region>& r1, const std::vector<Region>& r3) const;
   // Full-resolution depth and the reported direction of matched objects (masks: the two cameras'
-  // panorama moving masks of this frame; public for tests).
+  // panorama moving masks of this frame; r_base_rig: the rig's orientation in the base frame, whose
+  // z is vertical; public for tests).
   void refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, const cv::Mat& bgr3,
-              const cv::Mat& mask1, const cv::Mat& mask3) const;
+              const cv::Mat& mask1, const cv::Mat& mask3, const Eigen::Matrix3d& r_base_rig) const;
 
  private:
   PipelineConfig config_;

@@ -1,8 +1,13 @@
 #pragma once
 // Object tracks across frames: stable ids for attention, angular speed (the "motion" of SPEC §3.6),
 // and memory of movers that stopped (they become static objects, which attention ignores).
+// A track stops being a mover when it is missed for longer than coast_s, or when it is still seen
+// (segmentation keeps flagging an object that stopped until its background adapts) but has not
+// moved over the last stop_window_s: every observation in that window within stop_angle of the
+// current direction and stop_depth_rel of the current depth.
 // Angles and depth are those of docs/frames.md (seen from F2, rig frame).
 #include <cstdint>
+#include <deque>
 #include <span>
 #include <vector>
 
@@ -13,6 +18,11 @@ struct Observation {
   double motion_score = 0.0;  // segmentation's normalised residual (dimensionless)
 };
 
+struct TrackSample {
+  std::int64_t stamp_ns = 0;
+  double azimuth_rad = 0.0, elevation_rad = 0.0, depth_m = 0.0;
+};
+
 struct Track {
   int id = 0;
   double azimuth_rad = 0.0, elevation_rad = 0.0, depth_m = 0.0, sigma_depth_m = 0.0;
@@ -21,8 +31,10 @@ struct Track {
   std::int64_t last_seen_ns = 0, first_seen_ns = 0;
   int hits = 0;
   bool seen_now = false;  // observed in the latest frame
-  bool moving = false;    // seen within coast_s
+  bool moving = false;    // a mover: seen within coast_s and not stopped
+  bool stopped = false;   // seen, but without displacement over stop_window_s
   int observation = -1;   // index of this frame's observation, or −1
+  std::deque<TrackSample> recent;  // observations within stop_window_s (newest last)
 };
 
 struct TrackerConfig {
@@ -31,6 +43,10 @@ struct TrackerConfig {
   double velocity_alpha = 0.5;   // low-pass of the angular velocity estimate, (0, 1]
   double coast_s = 0.2;          // a mover missed for less than this is still "moving"
   double static_keep_s = 10.0;   // a stopped object is remembered (as static) this long
+  double max_speed_rad_s = 3.0;  // gate of a track without a velocity yet: max(gate, this × Δt)
+  double stop_window_s = 0.5;    // no displacement over this long → stopped (0 disables)
+  double stop_angle_rad = 0.0044;  // (0.25°) displacement below this is none (a waving arm moves its region more)
+  double stop_depth_rel = 0.05;  // and depth change below this × depth
 };
 
 class Tracker {
