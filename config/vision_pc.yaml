@@ -53,7 +53,7 @@ stereo:
   sigma_px: 0.5                      # [0.01, 10] px; pixel noise (1σ) behind sigma_depth_m of the centroid depth
   refine: true                       # full-resolution ZNCC depth inside each matched ROI (docs/perception.md)
   refine_step_deg: 0.125             # [0.01, 2] deg; ROI sample step (≈ 1 px of a 2560×1920 frame)
-  refine_max_samples: 6000           # [100, 200000] template samples per ROI (the step grows beyond)
+  refine_max_samples: 3000           # [100, 200000] template samples per ROI (the step grows beyond)
   refine_search_rel: 0.35            # [0.05, 0.9] depth hypotheses over centroid depth × (1 ± this)
   refine_hypotheses: 41              # [5, 401], odd; uniform in inverse depth
   refine_min_zncc: 0.6               # [0, 1] weaker correlation peaks keep the centroid depth

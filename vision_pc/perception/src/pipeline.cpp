@@ -212,7 +212,7 @@ std::vector<StereoObject> Pipeline::match(const std::vector<Region>& r1, const s
 void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, const cv::Mat& bgr3,
                       const cv::Mat& mask1, const cv::Mat& mask3, const Eigen::Matrix3d& r_base_rig) const {
   const Eigen::Vector3d f2 = rig_.f2();
-  for (auto& o : objects) {
+  auto one = [&](StereoObject& o) {
     if (config_.refine.enabled) {
       const auto r = refiner_.refine(bgr1, bgr3, mask1, o.r1, o.point_m);
       if (r.valid && r.depth_m >= config_.match.min_depth_m && r.depth_m <= config_.match.max_depth_m) {
@@ -255,6 +255,16 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
     o.depth_m = std::hypot(v.x(), v.y());
     o.azimuth_rad = std::atan2(v.y(), v.x());
     o.elevation_rad = std::atan2(v.z(), o.depth_m);
+  };
+  // Objects are independent (read-only inputs): odd-indexed ones on a second thread.
+  if (config_.parallel && config_.refine.enabled && objects.size() > 1) {
+    auto other = std::async(std::launch::async, [&] {
+      for (std::size_t i = 1; i < objects.size(); i += 2) one(objects[i]);
+    });
+    for (std::size_t i = 0; i < objects.size(); i += 2) one(objects[i]);
+    other.get();
+  } else {
+    for (auto& o : objects) one(o);
   }
 }
 

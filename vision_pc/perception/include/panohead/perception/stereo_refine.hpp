@@ -31,7 +31,7 @@ namespace panohead::perception {
 struct RefineConfig {
   bool enabled = true;
   double step_rad = 0.125 * 3.14159265358979323846 / 180.0;  // sample step at full resolution (≈ 1 px)
-  int max_samples = 6000;      // template samples per region (the step grows beyond this)
+  int max_samples = 3000;      // template samples per region (the step grows beyond this)
   double search_rel = 0.35;    // depth hypotheses span D0·[1 − search_rel, 1 + search_rel]
   int hypotheses = 41;         // number of depth hypotheses (odd), uniform in inverse depth
   double min_zncc = 0.6;       // a peak below this is no match (the centroid depth is kept)
