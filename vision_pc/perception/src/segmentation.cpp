@@ -2,7 +2,10 @@
 
 #include "wrap_ops.hpp"
 
+#include <Eigen/Dense>
+
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <limits>
 #include <cmath>
@@ -294,6 +297,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   score_ = cv::Mat::zeros(gray.size(), CV_32FC1);
   mask_ = cv::Mat::zeros(gray.size(), CV_8UC1);
   cv::Mat background(gray.size(), CV_32FC1, cv::Scalar(kUnseen));
+  double noise_sigma = config_.motion.min_sigma;  // robust σ of cur − background (grey levels)
   if (static_cast<int>(stack_.size()) >= config_.min_history) {
     cv::Mat residual(gray.size(), CV_32FC1, cv::Scalar(0)), usable(gray.size(), CV_8UC1, cv::Scalar(0));
     // Per-pixel medians of ≤ 15 samples, a row at a time: the still samples (and, where fewer than
@@ -364,7 +368,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
       for (int j = 0; j < gray.cols; j += 2)
         if (u[j]) scratch.push_back(std::fabs(r[j]));
     }
-    double sigma = config_.motion.min_sigma;
+    double& sigma = noise_sigma;
     if (scratch.size() > 16) {
       auto mid = scratch.begin() + static_cast<std::ptrdiff_t>(scratch.size() / 2);
       std::nth_element(scratch.begin(), mid, scratch.end());
@@ -386,13 +390,21 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
         m[j] = sc[j] > thr ? 255 : 0;
       }
     }
+    if (config_.parallax_px > 0) suppress_misregistration(seen_gray, background, sigma, mask_);
     if (config_.shadow_ncc > 0) suppress_illumination(seen_gray, background, mask_);
+    if (config_.illumination_window_px > 1) suppress_local_illumination(seen_gray, background, sigma, mask_);
   }
   cv::Mat ghosts;
   if (config_.ghost_edge_ratio > 0 && cv::countNonZero(mask_) > 0) {
     clean_mask(mask_, config_.close_px, config_.open_px);
     ghosts = remove_ghosts(seen_gray, background, mask_);
   }
+  // Static regions leave the output but stay out of the background (they are stored as moving):
+  // a mover that only paused (an oscillation's turning point) must not be learnt, and one that
+  // stopped is learnt by the median's fallback in ≈ N/2 frames, silently.
+  cv::Mat stopped;
+  if (config_.static_change_share > 0 && !stack_.empty() && cv::countNonZero(mask_) > 0)
+    stopped = remove_static_regions(seen_gray, noise_sigma, mask_);
   if (stats) stats->residual_ms += elapsed_ms(t0);
 
   t0 = std::chrono::steady_clock::now();
@@ -408,6 +420,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   } else {
     stored_mask = mask_.clone();
   }
+  if (!stopped.empty()) cv::bitwise_or(stored_mask, stopped, stored_mask);
   if (!ghosts.empty() && cv::countNonZero(ghosts) > 0) {
     // Absorb ghosts: where an object left, the background is what the camera sees now.
     for (auto& entry : stack_) {
@@ -467,6 +480,213 @@ cv::Mat MotionSegmenter::remove_ghosts(const cv::Mat& cur, const cv::Mat& backgr
   }
   cv::dilate(out, out, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
   return out;
+}
+
+cv::Mat MotionSegmenter::remove_static_regions(const cv::Mat& cur, double sigma, cv::Mat& mask) const {
+  // A region that differs from the background but not from frame t−1 (registered: stack_[0]) is
+  // not moving now: an object that stopped (the background takes ≈ N/2 frames to learn it), or the
+  // place an object left, already seen as it is now at t−1. Returns those regions' pixels.
+  // Its pixels that changed since t−1 (same normalised test as against the background) are fewer
+  // than static_change_share; a mover changes along its leading and trailing edges at least.
+  const cv::Mat& prev = stack_.front().gray;
+  const auto sigma2 = static_cast<float>(sigma * sigma);
+  const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
+  const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
+  cv::Mat labels;
+  const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
+  std::vector<int> total(static_cast<std::size_t>(n), 0), changed(total.size(), 0);
+  for (int i = 0; i < mask.rows; ++i) {
+    const int* l = labels.ptr<int>(i);
+    const float* c = cur.ptr<float>(i);
+    const float* p = prev.ptr<float>(i);
+    const float* g2 = gradient_noise_.ptr<float>(i);
+    for (int j = 0; j < mask.cols; ++j) {
+      if (!l[j]) continue;
+      const auto k = static_cast<std::size_t>(l[j]);
+      ++total[k];
+      const float d = c[j] - p[j];
+      // Unseen at t−1 (NaN) counts as changed: nothing says the region was there.
+      changed[k] += !(d * d <= thr2 * (sigma2 + delta2 * g2[j]));
+    }
+  }
+  cv::Mat out = cv::Mat::zeros(mask.size(), CV_8UC1);
+  for (int i = 0; i < mask.rows; ++i) {
+    const int* l = labels.ptr<int>(i);
+    auto* m = mask.ptr<std::uint8_t>(i);
+    auto* o = out.ptr<std::uint8_t>(i);
+    for (int j = 0; j < mask.cols; ++j) {
+      const auto k = static_cast<std::size_t>(l[j]);
+      if (k && changed[k] < config_.static_change_share * total[k]) {
+        m[j] = 0;
+        o[j] = 255;
+      }
+    }
+  }
+  return out;
+}
+
+void MotionSegmenter::suppress_misregistration(const cv::Mat& cur, const cv::Mat& background, double sigma,
+                                               cv::Mat& mask) const {
+  // Static structure off the dominant motion's surface (parallax of near objects while the head
+  // turns: the viewpoints translate about the neck pivot) or a residual misregistration is the
+  // background, displaced by a few pixels: a flagged pixel whose 3×3 patch matches the background
+  // patch at some shift within ±parallax_px, in half-pixel steps (the background at the three
+  // half-pixel phases is interpolated once), to threshold·σ rms, is not moving. A mover's patch
+  // matches no nearby background patch: the background never held it.
+  const int r = config_.parallax_px, w = mask.cols, h = mask.rows;
+  std::array<cv::Mat, 4> phase;  // background sampled at (x + ½·(p & 1), y + ½·(p >> 1))
+  phase[0] = background;
+  for (int p = 1; p < 4; ++p) phase[static_cast<std::size_t>(p)].create(background.size(), CV_32FC1);
+  for (int i = 0; i < h; ++i) {
+    const float* b0 = background.ptr<float>(i);
+    const float* b1 = i + 1 < h ? background.ptr<float>(i + 1) : nullptr;
+    float* px = phase[1].ptr<float>(i);
+    float* py = phase[2].ptr<float>(i);
+    float* pxy = phase[3].ptr<float>(i);
+    for (int j = 0; j < w; ++j) {
+      const int jn = j + 1 < w ? j + 1 : 0;
+      px[j] = 0.5f * (b0[j] + b0[jn]);
+      py[j] = b1 ? 0.5f * (b0[j] + b1[j]) : kUnseen;
+      pxy[j] = b1 ? 0.25f * (b0[j] + b0[jn] + b1[j] + b1[jn]) : kUnseen;
+    }
+  }
+  const auto limit = static_cast<float>(9.0 * config_.threshold * config_.threshold * sigma * sigma);
+  const auto wrap = [w](int x) { return x < 0 ? x + w : (x >= w ? x - w : x); };
+  std::vector<std::uint8_t> clear(static_cast<std::size_t>(w * h), 0);
+  for (int i = 1; i + 1 < h; ++i) {
+    const auto* m = mask.ptr<std::uint8_t>(i);
+    for (int j = 0; j < w; ++j) {
+      if (!m[j]) continue;
+      float c[9];
+      bool seen = true;
+      for (int py = -1; py <= 1; ++py)
+        for (int px = -1; px <= 1; ++px) {
+          const float v = cur.at<float>(i + py, wrap(j + px));
+          seen = seen && v == v;
+          c[(py + 1) * 3 + px + 1] = v;
+        }
+      if (!seen) continue;
+      bool matched = false;
+      for (std::size_t p = 0; p < phase.size() && !matched; ++p) {
+        for (int dy = -r; dy <= r && !matched; ++dy) {
+          if (i + dy - 1 < 0 || i + dy + 1 >= h) continue;
+          for (int dx = -r; dx <= r && !matched; ++dx) {
+            float ssd = 0.f;
+            for (int py = -1; py <= 1; ++py) {
+              const float* b = phase[p].ptr<float>(i + dy + py);
+              for (int px = -1; px <= 1; ++px) {
+                const float d = c[(py + 1) * 3 + px + 1] - b[wrap(j + dx + px)];
+                ssd += d * d;  // NaN (unseen background) makes the comparison below false
+              }
+            }
+            matched = ssd <= limit;
+          }
+        }
+      }
+      if (matched) clear[static_cast<std::size_t>(i * w + j)] = 1;
+    }
+  }
+  for (int i = 0; i < h; ++i) {
+    auto* m = mask.ptr<std::uint8_t>(i);
+    for (int j = 0; j < w; ++j)
+      if (clear[static_cast<std::size_t>(i * w + j)]) m[j] = 0;
+  }
+}
+
+void MotionSegmenter::suppress_local_illumination(const cv::Mat& cur, const cv::Mat& background, double sigma,
+                                                  cv::Mat& mask) const {
+  // Local lighting (a lamp switched off, a window dimming) changes smooth surfaces by a gain and an
+  // offset that vary slowly across the image — Motion2D's illumination term, but per window of
+  // K = illumination_window_px, laid every K/2: least squares cur ≈ g·bg + o + ox·dx + oy·dy
+  // (dx, dy from the window centre: light falling off across the window) over the window's seen
+  // pixels, g regularised toward 1 where the background is flat. A flagged pixel of the window's
+  // central K/2 × K/2 is light, not motion, when the whole window follows that model (rms residual
+  // ≤ illumination_fit_sigma·σ) with g in [1/shadow_ratio_max, shadow_ratio_max], and the pixel
+  // itself does too. A mover's window holds its outline or its own texture, which no such model of
+  // the background explains; only the interior of a uniform object over a uniform wall is lost.
+  const int k = config_.illumination_window_px, half = std::max(1, k / 2), w = mask.cols, h = mask.rows;
+  const cv::Mat before = mask.clone();
+  const auto sigma2 = sigma * sigma;
+  const double fit_limit2 = config_.illumination_fit_sigma * config_.illumination_fit_sigma * sigma2;
+  const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
+  const auto thr2 = static_cast<float>(config_.threshold * config_.threshold * sigma2);
+  const double rmax = config_.shadow_ratio_max;
+  const auto wrap = [w](int x) { return ((x % w) + w) % w; };
+  const double centre = 0.5 * (k - 1);
+  for (int ti = 0; ti * half < h; ++ti) {
+    for (int tj = 0; tj * half < w; ++tj) {
+      // Pixels served: rows ti·half .. +half−1 (same for columns); window: those ± (k − half)/2.
+      const int si = ti * half, sj = tj * half;
+      bool any = false;
+      for (int i = si; i < std::min(h, si + half) && !any; ++i)
+        for (int j = sj; j < std::min(w, sj + half) && !any; ++j) any = mask.at<std::uint8_t>(i, j) != 0;
+      if (!any) continue;
+      const int y0 = si - (k - half) / 2, x0 = sj - (k - half) / 2;
+      Eigen::Matrix4d m = Eigen::Matrix4d::Zero();
+      Eigen::Vector4d v = Eigen::Vector4d::Zero();
+      double cc = 0.0;
+      int n = 0;
+      for (int y = std::max(0, y0); y < std::min(h, y0 + k); ++y) {
+        const float* cp = cur.ptr<float>(y);
+        const float* bp = background.ptr<float>(y);
+        for (int x = x0; x < x0 + k; ++x) {
+          const int xw = wrap(x);
+          const double c = cp[xw], bgv = bp[xw];
+          if (!(c == c) || !(bgv == bgv)) continue;
+          const Eigen::Vector4d phi(bgv, 1.0, x - x0 - centre, y - y0 - centre);
+          m.selfadjointView<Eigen::Lower>().rankUpdate(phi);
+          v += c * phi;
+          cc += c * c;
+          ++n;
+        }
+      }
+      if (n < 0.4 * k * k) continue;
+      m = m.selfadjointView<Eigen::Lower>();
+      Eigen::Matrix4d mr = m;
+      Eigen::Vector4d vr = v;
+      mr(0, 0) += n * sigma2;  // prior g = 1 with the weight of the noise: a flat background cannot set g
+      vr(0) += n * sigma2;
+      const Eigen::Vector4d theta = mr.ldlt().solve(vr);
+      if (!theta.allFinite() || !(theta(0) >= 1.0 / rmax && theta(0) <= rmax)) continue;
+      const double rms2 = (cc - 2.0 * theta.dot(v) + theta.dot(m * theta)) / n;
+      if (rms2 > fit_limit2) continue;
+      for (int i = si; i < std::min(h, si + half); ++i) {
+        auto* mp = mask.ptr<std::uint8_t>(i);
+        const float* cp = cur.ptr<float>(i);
+        const float* bp = background.ptr<float>(i);
+        const float* g2 = gradient_noise_.ptr<float>(i);
+        for (int j = sj; j < std::min(w, sj + half); ++j) {
+          if (!mp[j]) continue;
+          const double pred = theta(0) * bp[j] + theta(1) + theta(2) * (j - x0 - centre) + theta(3) * (i - y0 - centre);
+          const auto e = static_cast<float>(cp[j] - pred);
+          if (e * e <= thr2 + thr2 / static_cast<float>(sigma2) * delta2 * g2[j]) mp[j] = 0;
+        }
+      }
+    }
+  }
+  // What light leaves of a lit region is its outline, where the window straddles two surfaces lit
+  // differently (a head in front of a wall): a flagged region that light explains mostly
+  // (≥ illumination_region_share of its pixels) goes whole.
+  cv::Mat labels;
+  const int n_labels = cv::connectedComponents(before, labels, 8, CV_32S);
+  std::vector<int> total(static_cast<std::size_t>(n_labels), 0), kept(total.size(), 0);
+  for (int i = 0; i < mask.rows; ++i) {
+    const int* l = labels.ptr<int>(i);
+    const auto* m = mask.ptr<std::uint8_t>(i);
+    for (int j = 0; j < mask.cols; ++j) {
+      ++total[static_cast<std::size_t>(l[j])];
+      kept[static_cast<std::size_t>(l[j])] += m[j] != 0;
+    }
+  }
+  const double share = config_.illumination_region_share;
+  for (int i = 0; i < mask.rows; ++i) {
+    const int* l = labels.ptr<int>(i);
+    auto* m = mask.ptr<std::uint8_t>(i);
+    for (int j = 0; j < mask.cols; ++j) {
+      const auto k_l = static_cast<std::size_t>(l[j]);
+      if (m[j] && k_l > 0 && kept[k_l] < (1.0 - share) * total[k_l]) m[j] = 0;
+    }
+  }
 }
 
 void MotionSegmenter::suppress_illumination(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const {

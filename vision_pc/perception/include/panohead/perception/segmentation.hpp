@@ -48,6 +48,11 @@ struct SegmentationConfig {
   double shadow_ncc = 0.85;       // texture kept above this NCC → illumination change (0 disables)
   double shadow_ratio_max = 3.0;  // brightness ratio range of an illumination change
   double ghost_edge_ratio = 1.2;  // region outline stronger in the background than now → ghost (0 disables)
+  int parallax_px = 2;            // a flagged 3×3 patch matching the background within ±this shift is static (0 disables)
+  int illumination_window_px = 16;     // window of the local gain/offset illumination fit (laid every half), px (≤ 1 disables)
+  double illumination_fit_sigma = 2.0; // window rms residual (robust σ units) up to which light explains a change
+  double illumination_region_share = 0.6;  // a region light explains this much of is dropped whole
+  double static_change_share = 0.05;  // a region with fewer pixels changed since t−1 is static: absorbed (0 disables)
 };
 
 struct Region {
@@ -95,6 +100,9 @@ class MotionSegmenter {
 
  private:
   void suppress_illumination(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const;
+  cv::Mat remove_static_regions(const cv::Mat& cur, double sigma, cv::Mat& mask) const;
+  void suppress_misregistration(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
+  void suppress_local_illumination(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
   cv::Mat remove_ghosts(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const;
 
   PanoramaSpec spec_;
