@@ -198,10 +198,10 @@ RefinedDepth StereoRefiner::refine_once(const cv::Mat& bgr1, const cv::Mat& bgr3
     }
   if (samples.size() < 30) return out;
 
-  // ZNCC of the template with 3-omni under each depth hypothesis.
+  // ZNCC of the template with 3-omni under depth hypothesis k (−2: not evaluated or no information).
   std::vector<double> zncc(static_cast<std::size_t>(n_hyp), -2.0);
   std::vector<int> used(static_cast<std::size_t>(n_hyp), 0);
-  for (int k = 0; k < n_hyp; ++k) {
+  auto evaluate = [&](int k) {
     const double dk = hyp_depth(k);
     double st = 0, stt = 0, si = 0, sii = 0, sti = 0;
     int n = 0;
@@ -215,11 +215,19 @@ RefinedDepth StereoRefiner::refine_once(const cv::Mat& bgr1, const cv::Mat& bgr3
       ++n;
     }
     used[static_cast<std::size_t>(k)] = n;
-    if (n < static_cast<int>(samples.size() / 2)) continue;  // most of the template must be seen by 3-omni
+    if (n < static_cast<int>(samples.size() / 2)) return;  // most of the template must be seen by 3-omni
     const double vt = stt - st * st / n, vi = sii - si * si / n;
-    if (vt <= 1e-6 * n || vi <= 1e-6 * n) continue;  // flat texture: no information
+    if (vt <= 1e-6 * n || vi <= 1e-6 * n) return;  // flat texture: no information
     zncc[static_cast<std::size_t>(k)] = (sti - st * si / n) / std::sqrt(vt * vi);
-  }
+  };
+  // Every second hypothesis (both ends included: n_hyp is odd), then the neighbours of the best, at
+  // 55 % of the cost. The coarse step is ≈ 0.5–2 samples of disparity (1.5–3 m, sample steps of
+  // 0.125–0.5°), narrower than a correlation peak of the rendered textures (checked by hil.eval: the
+  // depth errors did not change).
+  for (int k = 0; k < n_hyp; k += 2) evaluate(k);
+  const int coarse_best = static_cast<int>(std::max_element(zncc.begin(), zncc.end()) - zncc.begin());
+  if (coarse_best > 0) evaluate(coarse_best - 1);
+  if (coarse_best < n_hyp - 1) evaluate(coarse_best + 1);
   const auto best_it = std::max_element(zncc.begin(), zncc.end());
   const int kb = static_cast<int>(best_it - zncc.begin());
   const double rb = *best_it;
