@@ -8,7 +8,6 @@
 #include <csignal>
 #include <fstream>
 #include <iostream>
-#include <map>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <sstream>
@@ -19,8 +18,8 @@
 #include "panohead/geometry/rig.hpp"
 #include "panohead/perception/detect_io.hpp"
 #include "panohead/perception/sources.hpp"
-#include "panohead/vision/gaze.hpp"
 #include "panohead/vision/neck_client.hpp"
+#include "panohead/vision/target_gaze.hpp"
 
 namespace panohead::vision {
 
@@ -99,43 +98,6 @@ std::string json_number(double v) {
   return o.str();
 }
 
-// The chosen track as a base-frame gaze target (nothing: no target, or no usable depth).
-// Tracks live in rig coordinates, which turn with the head: a target not observed in this frame
-// (coasting) has only its rig direction from when it was last seen, so it is sent as the base-frame
-// gaze computed then (with that image's stamp), never as that stale rig direction put through the
-// current head pose — which would steer the neck by its own motion.
-class GazeMemory {
- public:
-  std::optional<GazeOut> gaze_for(const geometry::Rig& rig, const perception::FrameResult& r, const perception::JointSample& head,
-                                  std::int64_t stamp_ns) {
-    // Forget tracks the tracker dropped.
-    for (auto it = last_seen_.begin(); it != last_seen_.end();)
-      it = std::any_of(r.tracks.begin(), r.tracks.end(), [&](const perception::Track& t) { return t.id == it->first; }) ? std::next(it) : last_seen_.erase(it);
-    if (!r.target) return std::nullopt;
-    const auto it = std::find_if(r.tracks.begin(), r.tracks.end(), [&](const perception::Track& t) { return t.id == *r.target; });
-    if (it == r.tracks.end()) return std::nullopt;
-    if (!it->seen_now) {
-      const auto seen = last_seen_.find(it->id);
-      return seen == last_seen_.end() ? std::nullopt : std::optional<GazeOut>(seen->second);
-    }
-    if (!(it->depth_m > 0) || !std::isfinite(it->depth_m)) return std::nullopt;
-    const BaseGaze g = rig_to_base_gaze(rig, head, it->azimuth_rad, it->elevation_rad, it->depth_m);
-    GazeOut out;
-    out.azimuth_rad = g.azimuth_rad;
-    out.elevation_rad = g.elevation_rad;
-    out.disparity_rad = g.disparity_rad;
-    // Confidence from the relative depth uncertainty: 1 when exact, 0 at σ ≥ depth.
-    out.confidence = std::isfinite(it->sigma_depth_m) ? std::clamp(1.0 - it->sigma_depth_m / it->depth_m, 0.0, 1.0) : 0.0;
-    out.image_stamp_ns = std::max<std::int64_t>(0, stamp_ns);
-    out.target_id = static_cast<std::uint32_t>(std::max(0, it->id));
-    last_seen_[it->id] = out;
-    return out;
-  }
-
- private:
-  std::map<int, GazeOut> last_seen_;
-};
-
 struct RunOptions {
   std::string config_path, record;
   std::int64_t max_frames = 0;
@@ -184,7 +146,7 @@ int run_loop(const VisionConfig& cfg, const RunOptions& opt) {
   log_line("DDS client " + client.client_id_text() + " on domain " + std::to_string(cfg.domain_id) + ", waiting for the neck controller");
 
   perception::Pipeline pipeline(rig, cfg.pipeline);
-  GazeMemory gaze_memory;
+  TargetGaze target_gaze;
   cv::VideoWriter video;
   bool video_on = !cfg.record_video.empty();
   Timings timings;
@@ -236,7 +198,7 @@ int run_loop(const VisionConfig& cfg, const RunOptions& opt) {
     std::optional<GazeOut> gaze;
     bool wrote = false;
     if (pose) {
-      gaze = gaze_memory.gaze_for(rig, r, *pose, stamp_ns);
+      gaze = target_gaze.update(rig, r, *pose, stamp_ns);
       wrote = client.stream_gaze(gaze);
       sent += wrote ? 1 : 0;
     } else {
