@@ -97,6 +97,20 @@ TEST(PerceptionSourcesPairer, OneStreamStallsItsPartnerlessFramesAreReportedThen
   EXPECT_EQ(o.rejected.size(), 6u);
 }
 
+TEST(PerceptionSourcesPairer, PairWaitingForAStalledStreamIsEmittedAfterMaxWaitNotLost) {
+  StampPairer p({40 * kMs, 500 * kMs});
+  Outcome o;
+  // cam3 10 ms before cam1: a later cam3 frame could still be nearer to cam1's frame, so the pair
+  // waits for cam3's next frame — which does not come (cam3 stalls).
+  o.add(p.push(3, at(90 * kMs)));
+  o.add(p.push(1, at(100 * kMs)));
+  EXPECT_TRUE(o.pairs.empty());
+  for (int i = 1; i <= 3; ++i) o.add(p.push(1, at(100 * kMs + i * kPeriod)));  // 600 ms of cam1 time
+  ASSERT_EQ(o.pairs.size(), 1u);
+  EXPECT_EQ(o.pairs[0], std::make_pair(100 * kMs, 90 * kMs));
+  EXPECT_TRUE(o.rejected.empty());  // the later cam1 frames still wait (less than 500 ms old)
+}
+
 TEST(PerceptionSourcesPairer, ToleranceIsInclusiveAndOneNanosecondMoreIsMismatched) {
   for (const std::int64_t offset : {40 * kMs, 40 * kMs + 1}) {
     StampPairer p({40 * kMs, 500 * kMs});
