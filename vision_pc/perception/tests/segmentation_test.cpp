@@ -125,6 +125,69 @@ TEST(Segmentation, RegionAcrossThe360SeamIsOneRegion) {
 }
 
 
+TEST(Segmentation, LocalLightingChangeIsNotMotionButAMoverStillIs) {
+  // A lamp switched off over a flat wall (a smooth ramp, no texture for a local correlation to
+  // hold on to): a smooth, spatially varying gain (down to 0.55 at its centre) from frame 5 on,
+  // while a textured disk keeps moving elsewhere.
+  World w;
+  MotionSegmenter seg(w.spec, w.valid, SegmentationConfig{});
+  cv::Mat lamp(w.spec.height_px, w.spec.width_px, CV_32FC3);
+  for (int i = 0; i < lamp.rows; ++i)
+    for (int j = 0; j < lamp.cols; ++j) {
+      const double dx = (j - 250) / 30.0, dy = (i - 45) / 30.0;
+      const auto g = static_cast<float>(1.0 - 0.45 * std::exp(-(dx * dx + dy * dy)));
+      lamp.at<cv::Vec3f>(i, j) = cv::Vec3f(g, g, g);
+    }
+  std::vector<Region> regions;
+  std::size_t lit_regions = 0;
+  for (int t = 0; t < 10; ++t) {
+    cv::Mat f = w.frame(Eigen::Matrix3d::Identity(), {{(-120 + 4.0 * t) * kDeg, 0.0, 5 * kDeg}});
+    for (int i = 10; i < 80; ++i)
+      for (int j = 190; j < 310; ++j) f.at<cv::Vec3b>(i, j) = cv::Vec3b::all(static_cast<uchar>(60 + j / 3 + i / 2));
+    if (t >= 5) {
+      cv::Mat ff;
+      f.convertTo(ff, CV_32FC3);
+      ff = ff.mul(lamp);
+      ff.convertTo(f, CV_8UC3);
+    }
+    regions = seg.process(f, Eigen::Matrix3d::Identity(), true);
+    for (const auto& r : regions) lit_regions += std::fabs(r.azimuth_rad / kDeg - 70.0) < 35.0;  // column 250 ↔ +70°
+  }
+  EXPECT_EQ(lit_regions, 0u);
+  ASSERT_EQ(regions.size(), 1u);
+  EXPECT_NEAR(regions[0].azimuth_rad / kDeg, -84.0, 1.0);
+}
+
+TEST(Segmentation, ObjectThatStopsIsNoLongerReportedAsMoving) {
+  World w;
+  MotionSegmenter seg(w.spec, w.valid, SegmentationConfig{});
+  std::vector<std::size_t> counts;
+  for (int t = 0; t < 12; ++t) {
+    const double az = (20 + 4.0 * std::min(t, 7)) * kDeg;  // moves until t = 7, then stays at 48°
+    counts.push_back(seg.process(w.frame(Eigen::Matrix3d::Identity(), {{az, 5 * kDeg, 5 * kDeg}}),
+                                 Eigen::Matrix3d::Identity(), true).size());
+  }
+  EXPECT_EQ(counts[7], 1u) << "still moving at t = 7";
+  for (int t = 9; t < 12; ++t) EXPECT_EQ(counts[static_cast<std::size_t>(t)], 0u) << "stopped since t = 7, reported at t = " << t;
+}
+
+TEST(Segmentation, LocalMisregistrationOfStaticStructureIsNotMotion) {
+  // Parallax: a near static object shifts against the far background while the head turns; here a
+  // 30°×20° patch of the frame is displaced by 1–2 px relative to the rest, differently every frame.
+  World w;
+  MotionSegmenter seg(w.spec, w.valid, SegmentationConfig{});
+  std::size_t regions = 0;
+  const int shifts[] = {0, 1, 2, 1, 0, -1, -2, -1, 0, 1};
+  for (int t = 0; t < 10; ++t) {
+    cv::Mat f = w.frame(Eigen::Matrix3d::Identity(), {});
+    const cv::Rect patch(100, 30, 30, 20);
+    cv::Mat src = w.frame(Eigen::Matrix3d::Identity(), {})(patch + cv::Point(-shifts[t], 0)).clone();
+    src.copyTo(f(patch));
+    regions += seg.process(f, Eigen::Matrix3d::Identity(), true).size();
+  }
+  EXPECT_EQ(regions, 0u);
+}
+
 TEST(Segmentation, BatcherNetworkSortsEveryInputOfEachSize) {
   // 0–1 principle: a comparator network sorts every input iff it sorts every 0/1 input.
   for (int n = 1; n <= 15; ++n) {
