@@ -224,6 +224,13 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
         o.sigma_depth_m = r.sigma_depth_m;
         o.refined = true;
         o.zncc = r.zncc;
+        // Eq. 14 through 1-desired from the correlated correspondence (the surface point's pixels).
+        const auto q1 = stereo_.camera1().project(r.point_m), q3 = stereo_.camera3().project(r.point_m);
+        o.depth_eq14_m.reset();
+        if (q1.valid() && q3.valid()) {
+          const auto rect = stereo_.rectify_1desired(q1.pixel, q3.pixel);
+          if (rect.valid()) o.depth_eq14_m = rect.depth_eq14_m;
+        }
       }
     }
     if (config_.direction == PipelineConfig::Direction::kExtentCentre) {

@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "panohead/geometry/unwarp.hpp"
+#include "panohead/perception/pipeline.hpp"
 
 namespace pp = panohead::perception;
 namespace pg = panohead::geometry;
@@ -215,4 +216,28 @@ TEST(RegionElevationExtent, EdgesOfTheRegionAndCutsByTheFieldOfView) {
   regions = pp::extract_regions(mask, cv::Mat(), cv::Mat::zeros(mask.size(), CV_8UC3), spec, 10);
   const auto& r2 = regions[0].bbox.x == 100 ? regions[0] : regions[1];
   EXPECT_FALSE(pp::region_elevation_extent(mask, cv::Mat(), r2, spec, top, bottom));
+}
+
+TEST(StereoRefine, PipelineReportsTheCentreBehindTheSurfaceAndEq14OfTheCorrespondence) {
+  const Scene s(2.0, 60 * kDeg, false);
+  pp::PipelineConfig c;
+  c.refine = config_for_half_size();
+  c.direction = pp::PipelineConfig::Direction::kCentroid;
+  const pp::Pipeline p(s.rig, c);
+  ASSERT_EQ(p.panorama().height_px, s.spec.height_px);
+  pp::StereoObject o;
+  o.r1 = s.r1;
+  o.point_m = s.guess(2.3);
+  std::vector<pp::StereoObject> objs{o};
+  p.refine(objs, s.bgr1, s.bgr3, s.mask1, cv::Mat(), Eigen::Matrix3d::Identity());
+  ASSERT_TRUE(objs[0].refined);
+  // The surface is the cylinder of 2.0 m about F1's axis; the centre is put π/4 × half its width behind.
+  const double half_width_m = 0.5 * pp::region_median_width_rad(s.mask1, s.r1, s.spec) * 2.0;
+  EXPECT_GT(half_width_m, 0.2);  // ±8° at 2 m ≈ 0.28 m
+  const Eigen::Vector3d ray = objs[0].point_m - s.rig.f1();
+  EXPECT_NEAR(std::hypot(ray.x(), ray.y()), 2.0 + 0.785 * half_width_m, 0.02);
+  ASSERT_TRUE(objs[0].depth_eq14_m.has_value());
+  // Eq. 14 of the correlated point (on the surface), seen from the z axis: ≈ 2 m from F1's axis.
+  const Eigen::Vector3d surface = s.rig.f1() + ray * (2.0 / std::hypot(ray.x(), ray.y()));
+  EXPECT_NEAR(*objs[0].depth_eq14_m, std::hypot(surface.x(), surface.y()), 0.03);
 }
