@@ -209,9 +209,37 @@ std::vector<StereoObject> Pipeline::match(const std::vector<Region>& r1, const s
   return out;
 }
 
+void set_direction_from_point(StereoObject& o, const Eigen::Vector3d& f2) {
+  const Eigen::Vector3d v = o.point_m - f2;
+  o.depth_m = std::hypot(v.x(), v.y());
+  o.azimuth_rad = std::atan2(v.y(), v.x());
+  o.elevation_rad = std::atan2(v.z(), o.depth_m);
+}
+
+void apply_remembered_heights(std::unordered_map<int, double>& heights_m, FrameResult& res,
+                              const Eigen::Matrix3d& r_base_rig, const Eigen::Vector3d& f2) {
+  for (auto& t : res.tracks) {
+    if (t.observation < 0 || static_cast<std::size_t>(t.observation) >= res.detections.size()) continue;
+    auto& d = res.detections[static_cast<std::size_t>(t.observation)];
+    if (d.height_m) {
+      heights_m[t.id] = *d.height_m;
+      continue;
+    }
+    const auto h = heights_m.find(t.id);
+    if (!d.top_z_m || h == heights_m.end()) continue;
+    Eigen::Vector3d x_b = r_base_rig * d.point_m;
+    x_b.z() = *d.top_z_m - 0.5 * h->second;
+    d.point_m = r_base_rig.transpose() * x_b;
+    set_direction_from_point(d, f2);
+    t.azimuth_rad = d.azimuth_rad, t.elevation_rad = d.elevation_rad, t.depth_m = d.depth_m;
+  }
+  std::erase_if(heights_m, [&](const auto& kv) {
+    return std::none_of(res.tracks.begin(), res.tracks.end(), [&](const Track& t) { return t.id == kv.first; });
+  });
+}
+
 void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, const cv::Mat& bgr3,
                       const cv::Mat& mask1, const cv::Mat& mask3, const Eigen::Matrix3d& r_base_rig) const {
-  const Eigen::Vector3d f2 = rig_.f2();
   auto one = [&](StereoObject& o) {
     if (config_.refine.enabled) {
       const auto r = refiner_.refine(bgr1, bgr3, mask1, o.r1, o.point_m);
@@ -237,31 +265,35 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
       // Height of the centre of the object's vertical extent, from each camera that sees all of it.
       // "Vertical" is the base frame's z (objects stand upright; the rig tilts with the head): the
       // region's top and bottom edges (at its centroid azimuth) and the object's horizontal distance
-      // are taken in base axes, the centre is put back in rig axes.
+      // are taken in base-frame axes (about the rig origin), the centre is put back in rig axes.
       const Region* reg[2] = {&o.r1, &o.r3};
       const cv::Mat* mask[2] = {&mask1, &mask3};
       const Eigen::Vector3d view[2] = {rig_.f1(), rig_.f3()};
-      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-      int n = 0;
+      const Eigen::Vector3d x_b = r_base_rig * o.point_m;
+      double top_sum = 0.0, centre_sum = 0.0, height_sum = 0.0;
+      int n_top = 0, n_full = 0;
       for (std::size_t c = 0; c < 2; ++c) {
-        double top = 0.0, bottom = 0.0;
-        if (!region_elevation_extent(*mask[c], maps_[c].valid, *reg[c], spec_, top, bottom)) continue;
-        const Eigen::Vector3d rel_b = r_base_rig * (o.point_m - view[c]);
-        const double d_c = std::hypot(rel_b.x(), rel_b.y());
-        auto base_tan_elevation = [&](double el) {
+        const ElevationExtent e = region_elevation_extent(*mask[c], maps_[c].valid, *reg[c], spec_);
+        if (!e.top_seen) continue;
+        const Eigen::Vector3d view_b = r_base_rig * view[c];
+        const double d_c = std::hypot(x_b.x() - view_b.x(), x_b.y() - view_b.y());
+        auto base_z = [&](double el) {
           const Eigen::Vector3d d = r_base_rig * direction(reg[c]->azimuth_rad, el);
-          return d.z() / std::max(1e-9, std::hypot(d.x(), d.y()));
+          return view_b.z() + d_c * d.z() / std::max(1e-9, std::hypot(d.x(), d.y()));
         };
-        const double z_mid = 0.5 * d_c * (base_tan_elevation(top) + base_tan_elevation(bottom));
-        sum += view[c] + r_base_rig.transpose() * Eigen::Vector3d(rel_b.x(), rel_b.y(), z_mid);
-        ++n;
+        const double z_top = base_z(e.top_rad);
+        top_sum += z_top, ++n_top;
+        if (!e.bottom_seen) continue;
+        const double z_bottom = base_z(e.bottom_rad);
+        centre_sum += 0.5 * (z_top + z_bottom), height_sum += z_top - z_bottom, ++n_full;
       }
-      if (n > 0) o.point_m = sum / n;
+      if (n_top > 0) o.top_z_m = top_sum / n_top;
+      if (n_full > 0) {
+        o.height_m = height_sum / n_full;
+        o.point_m = r_base_rig.transpose() * Eigen::Vector3d(x_b.x(), x_b.y(), centre_sum / n_full);
+      }
     }
-    const Eigen::Vector3d v = o.point_m - f2;
-    o.depth_m = std::hypot(v.x(), v.y());
-    o.azimuth_rad = std::atan2(v.y(), v.x());
-    o.elevation_rad = std::atan2(v.z(), o.depth_m);
+    set_direction_from_point(o, rig_.f2());
   };
   // Objects are independent (read-only inputs): odd-indexed ones on a second thread.
   if (config_.parallel && config_.refine.enabled && objects.size() > 1) {
@@ -336,6 +368,8 @@ FrameResult Pipeline::process(const cv::Mat& bgr1, const cv::Mat& bgr3, std::int
   for (const auto& d : res.detections)
     obs.push_back({d.azimuth_rad, d.elevation_rad, d.depth_m, d.sigma_depth_m, d.motion_score});
   res.tracks = tracker_.update(obs, stamp_ns);
+  if (config_.direction == PipelineConfig::Direction::kExtentCentre)
+    apply_remembered_heights(heights_m_, res, r_br, rig_.f2());
   std::vector<AttentionCandidate> cands;
   cands.reserve(res.tracks.size());
   for (const auto& t : res.tracks) cands.push_back({t.id, t.depth_m, t.speed_rad_s, t.moving});

@@ -272,33 +272,36 @@ RefinedDepth StereoRefiner::refine_once(const cv::Mat& bgr1, const cv::Mat& bgr3
   return out;
 }
 
-bool region_elevation_extent(const cv::Mat& mask, const cv::Mat& valid, const Region& r, const PanoramaSpec& spec,
-                             double& top_rad, double& bottom_rad) {
-  if (mask.type() != CV_8UC1 || mask.cols != spec.width_px || mask.rows != spec.height_px) return false;
+ElevationExtent region_elevation_extent(const cv::Mat& mask, const cv::Mat& valid, const Region& r,
+                                        const PanoramaSpec& spec) {
+  ElevationExtent e;
+  if (mask.type() != CV_8UC1 || mask.cols != spec.width_px || mask.rows != spec.height_px) return e;
   const Component comp = region_component(mask, r, 0);
-  if (comp.mask.empty()) return false;
+  if (comp.mask.empty()) return e;
   int row_min = -1, row_max = -1;
   for (int i = 0; i < comp.mask.rows; ++i)
     if (cv::countNonZero(comp.mask.row(i)) > 0) {
       if (row_min < 0) row_min = i;
       row_max = i;
     }
-  if (row_min < 0) return false;
+  if (row_min < 0) return e;
   row_min += comp.y0, row_max += comp.y0;
-  if (row_min == 0 || row_max == spec.height_px - 1) return false;
+  e.top_seen = row_min > 0;
+  e.bottom_seen = row_max < spec.height_px - 1;
   if (!valid.empty()) {
-    // Cut by the mirror ring: an invalid pixel just beyond the top or bottom edge in the region's columns.
+    // Cut by the mirror ring: an invalid pixel just beyond the edge in one of the region's columns.
     for (int j = 0; j < comp.mask.cols; ++j) {
       const int col = ((comp.x0 + j) % spec.width_px + spec.width_px) % spec.width_px;
       bool any = false;
       for (int i = 0; i < comp.mask.rows && !any; ++i) any = comp.mask.at<std::uint8_t>(i, j) != 0;
       if (!any) continue;
-      if (!valid.at<std::uint8_t>(row_min - 1, col) || !valid.at<std::uint8_t>(row_max + 1, col)) return false;
+      if (e.top_seen && !valid.at<std::uint8_t>(row_min - 1, col)) e.top_seen = false;
+      if (e.bottom_seen && !valid.at<std::uint8_t>(row_max + 1, col)) e.bottom_seen = false;
     }
   }
-  top_rad = spec.row_to_elevation(row_min - 0.5);
-  bottom_rad = spec.row_to_elevation(row_max + 0.5);
-  return true;
+  e.top_rad = spec.row_to_elevation(row_min - 0.5);
+  e.bottom_rad = spec.row_to_elevation(row_max + 0.5);
+  return e;
 }
 
 double region_median_width_rad(const cv::Mat& mask, const Region& r, const PanoramaSpec& spec) {

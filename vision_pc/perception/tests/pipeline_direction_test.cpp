@@ -84,3 +84,40 @@ TEST(PipelineDirection, ObjectCutByTheFieldOfViewKeepsItsCentroid) {
   p.refine(objs, cv::Mat(), cv::Mat(), m1, m3, Eigen::Matrix3d::Identity());
   EXPECT_NEAR(objs[0].point_m.z(), rig.h_m + 0.05, 1e-12);
 }
+
+TEST(PipelineDirection, BottomCutObjectTakesItsCentreFromTheRememberedHeight) {
+  const Eigen::Vector3d f2(0, 0, 0.07);
+  std::unordered_map<int, double> heights;
+  // Frame 1: track 4 seen whole, 1.7 m tall.
+  pp::FrameResult whole;
+  pp::StereoObject seen;
+  seen.point_m = Eigen::Vector3d(2.0, 0.0, -0.3);
+  seen.top_z_m = 0.55;
+  seen.height_m = 1.7;
+  whole.detections = {seen};
+  pp::Track t;
+  t.id = 4;
+  t.observation = 0;
+  whole.tracks = {t};
+  pp::apply_remembered_heights(heights, whole, Eigen::Matrix3d::Identity(), f2);
+  ASSERT_EQ(heights.count(4), 1u);
+  EXPECT_NEAR(whole.detections[0].point_m.z(), -0.3, 1e-12) << "seen whole: left as it is";
+  // Frame 2: nearer, feet cut: only the top (0.56) is known; the centroid put the point at z = 0.
+  pp::FrameResult cut;
+  pp::StereoObject top_only;
+  top_only.point_m = Eigen::Vector3d(1.5, 0.5, 0.0);
+  top_only.top_z_m = 0.56;
+  cut.detections = {top_only};
+  cut.tracks = {t};
+  pp::apply_remembered_heights(heights, cut, Eigen::Matrix3d::Identity(), f2);
+  EXPECT_NEAR(cut.detections[0].point_m.z(), 0.56 - 0.85, 1e-12);
+  EXPECT_NEAR(cut.tracks[0].elevation_rad, std::atan2(0.56 - 0.85 - f2.z(), std::hypot(1.5, 0.5)), 1e-12);
+  EXPECT_NEAR(cut.tracks[0].azimuth_rad, std::atan2(0.5, 1.5), 1e-12);
+  // Another track with a cut bottom and no memory keeps its point; memory of vanished tracks is dropped.
+  pp::FrameResult other = cut;
+  other.detections[0].point_m = Eigen::Vector3d(1.5, 0.5, 0.0);
+  other.tracks[0].id = 9;
+  pp::apply_remembered_heights(heights, other, Eigen::Matrix3d::Identity(), f2);
+  EXPECT_NEAR(other.detections[0].point_m.z(), 0.0, 1e-12);
+  EXPECT_EQ(heights.count(4), 0u);
+}

@@ -203,19 +203,23 @@ TEST(RegionElevationExtent, EdgesOfTheRegionAndCutsByTheFieldOfView) {
   auto regions = pp::extract_regions(mask, cv::Mat(), cv::Mat::zeros(mask.size(), CV_8UC3), spec, 10);
   ASSERT_EQ(regions.size(), 2u);
   const auto& r = regions[0].bbox.x == 100 ? regions[0] : regions[1];
-  double top = 0, bottom = 0;
-  ASSERT_TRUE(pp::region_elevation_extent(mask, cv::Mat(), r, spec, top, bottom));
-  EXPECT_NEAR(top, 10 * kDeg - 20 * 0.5 * kDeg, 1e-9);
-  EXPECT_NEAR(bottom, 10 * kDeg - 50 * 0.5 * kDeg, 1e-9);
-  // The mirror ring ends just above the region: its extent is not the object's.
+  auto e = pp::region_elevation_extent(mask, cv::Mat(), r, spec);
+  ASSERT_TRUE(e.top_seen && e.bottom_seen);
+  EXPECT_NEAR(e.top_rad, 10 * kDeg - 20 * 0.5 * kDeg, 1e-9);
+  EXPECT_NEAR(e.bottom_rad, 10 * kDeg - 50 * 0.5 * kDeg, 1e-9);
+  // The mirror ring ends just above the region: its top is not the object's, its bottom is.
   cv::Mat valid(spec.height_px, spec.width_px, CV_8UC1, cv::Scalar(255));
   valid.rowRange(0, 20).setTo(0);
-  EXPECT_FALSE(pp::region_elevation_extent(mask, valid, r, spec, top, bottom));
+  e = pp::region_elevation_extent(mask, valid, r, spec);
+  EXPECT_FALSE(e.top_seen);
+  EXPECT_TRUE(e.bottom_seen);
   // Touching the panorama's last row.
   mask(cv::Rect(100, 20, 10, 80)).setTo(255);
   regions = pp::extract_regions(mask, cv::Mat(), cv::Mat::zeros(mask.size(), CV_8UC3), spec, 10);
   const auto& r2 = regions[0].bbox.x == 100 ? regions[0] : regions[1];
-  EXPECT_FALSE(pp::region_elevation_extent(mask, cv::Mat(), r2, spec, top, bottom));
+  e = pp::region_elevation_extent(mask, cv::Mat(), r2, spec);
+  EXPECT_TRUE(e.top_seen);
+  EXPECT_FALSE(e.bottom_seen);
 }
 
 TEST(StereoRefine, PipelineReportsTheCentreBehindTheSurfaceAndEq14OfTheCorrespondence) {

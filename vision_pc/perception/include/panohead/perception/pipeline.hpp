@@ -15,6 +15,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "panohead/geometry/rig.hpp"
@@ -54,9 +55,9 @@ struct PipelineConfig {
   // axis) the centre is this factor × half the region's width behind the surface (0: report the surface).
   double surface_to_centre = 0.785;
   // Which point of an object is reported: its regions' centroid rays, or the centre of its vertical
-  // (base-frame z) 3-D extent (top and bottom edges of both regions at the object's depth; the
-  // centroid where the field of view cuts the region) — a person's silhouette centroid lies 2–6°
-  // above its centre (perfect masks, 1.7–3 m).
+  // (base-frame z) 3-D extent (top and bottom edges of both regions at the object's depth; where the
+  // field of view cuts the bottom, the top minus half the height its track had when seen whole; else
+  // the centroid) — a person's silhouette centroid lies 2–6° above its centre (perfect masks, 1.7–3 m).
   enum class Direction { kCentroid, kExtentCentre } direction = Direction::kExtentCentre;
   bool parallel = true;                 // both cameras on two threads
   // Which segmentation feeds matching: ours, or OpenCV MOG2 on the same panoramas (the baseline).
@@ -71,6 +72,8 @@ struct StereoObject {
   double depth_m = 0.0, sigma_depth_m = 0.0;      // triangulated
   std::optional<double> depth_eq14_m;             // via 1-desired, when defined
   Eigen::Vector3d point_m = Eigen::Vector3d::Zero();  // the reported point (rig frame)
+  std::optional<double> top_z_m;                  // base-axes z (about the rig origin) of its top edge, when seen
+  std::optional<double> height_m;                 // its vertical extent, when both edges are seen
   bool refined = false;                           // depth from the full-resolution correlation
   double zncc = 0.0;                              // its correlation peak (0 when not refined)
   double motion_score = 0.0;                      // mean normalised residual of the two regions
@@ -93,6 +96,16 @@ struct FrameResult {
   bool have_pose = false;
   StageTimes times;
 };
+
+// (α, ε, depth) of o.point_m seen from F2.
+void set_direction_from_point(StereoObject& o, const Eigen::Vector3d& f2);
+
+// An object whose bottom the field of view cuts (a near person's feet) but whose top is seen: its
+// centre is its top minus half the height its track had when last seen whole (heights_m: track id →
+// height, updated from the detections seen whole, pruned to the live tracks). Applied to the frame's
+// detections and output tracks; the tracker itself keeps the uncorrected direction.
+void apply_remembered_heights(std::unordered_map<int, double>& heights_m, FrameResult& res,
+                              const Eigen::Matrix3d& r_base_rig, const Eigen::Vector3d& f2);
 
 class Pipeline {
  public:
@@ -130,6 +143,7 @@ class Pipeline {
   std::array<cv::Mat, 2> pano_;
   StereoRefiner refiner_;
   Tracker tracker_;
+  std::unordered_map<int, double> heights_m_;  // track id → vertical extent when last seen whole
   AttentionState attention_;
 };
 

@@ -71,11 +71,15 @@ class StereoRefiner {
 };
 
 // Vertical extent of a region in its panorama: elevations of the top and bottom edges of the
-// largest connected component inside r.bbox (the region itself). False when the extent touches the
-// panorama's first/last row or the mirror's invalid area (`valid`, may be empty): then the object is
-// cut by the field of view and its extent is not the object's.
-bool region_elevation_extent(const cv::Mat& mask, const cv::Mat& valid, const Region& r, const PanoramaSpec& spec,
-                             double& top_rad, double& bottom_rad);
+// largest connected component inside r.bbox (the region itself). An edge is not "seen" when it
+// touches the panorama's first/last row or the mirror's invalid area (`valid`, may be empty): there
+// the field of view cuts the object and the edge is not the object's.
+struct ElevationExtent {
+  double top_rad = 0.0, bottom_rad = 0.0;
+  bool top_seen = false, bottom_seen = false;
+};
+ElevationExtent region_elevation_extent(const cv::Mat& mask, const cv::Mat& valid, const Region& r,
+                                        const PanoramaSpec& spec);
 
 // Median over the rows of the region (largest component inside r.bbox) of its angular width, rad of
 // azimuth: the width of a person's body without the swing of arms or legs. 0 when empty.
