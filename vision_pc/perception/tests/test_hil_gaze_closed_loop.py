@@ -8,7 +8,7 @@ the loop is closed through the renderer. Not lockstep: the neck runs in real tim
 when vision_pc has recorded frame i-1 (at most 6 fps), so the world advances 1/6 s per frame whatever
 the host's speed.
 
-Scenario: one person walking on an arc 2.5 m from the neck pivot, azimuth 30° → 65° in 4 s, in the
+Scenario: one person walking on an arc 2.5 m from the neck pivot, azimuth −10° → 62° in 4 s (18°/s), in the
 standard room. The expected gaze is computed from the renderer's ground truth alone
 (gt/<frame>.json position_base_m, base frame B: azimuth atan2(y, x), elevation atan2(z, √(x²+y²)) from
 the pivot), independently of vision_pc's geometry."""
@@ -36,13 +36,13 @@ FRAMES = 24
 WALKER_ID = 30
 SCENARIO = f"""base: {REPO / 'hil' / 'scenarios' / '_room.yaml'}
 name: hil_gaze_walker
-description: one person walking on an arc at 2.5 m, azimuth 30 -> 65 deg in 4 s (closed-loop gaze test)
+description: one person walking on an arc at 2.5 m, azimuth -10 -> 62 deg in 4 s (closed-loop gaze test)
 frames: 36
 objects:
   - id: {WALKER_ID}
     name: walker
     shape: {{type: person, height_m: 1.8, radius_m: 0.21, material: shirt_red}}
-    motion: {{type: circle, center_m: [0, 0, -0.35], radius_m: 2.5, period_s: 41.14, phase_deg: 30}}
+    motion: {{type: circle, center_m: [0, 0, -0.35], radius_m: 2.5, period_s: 20.0, phase_deg: -10}}
 """
 
 
@@ -84,7 +84,7 @@ def test_closed_loop_renderer_vision_pc_real_neck_turns_to_the_walker(config, dd
                                  "closed_loop": "head pose = the neck's JointState at the frame's stamp"})
     # The neck slowed to 30 deg/s (shipped: 172 deg/s yaw): on this 2-core host a frame takes 0.1-0.5 s,
     # and a head turning 15-30 deg between two frames loses the walker in segmentation for several
-    # frames (perception's limit, docs/perception.md). 30 deg/s still outruns the walker (8.75 deg/s).
+    # frames (perception's limit, docs/perception.md). 30 deg/s still outruns the walker (18 deg/s).
     neck_cfg = (REPO / "config" / "neck_controller.yaml").read_text()
     for joint in ("yaw", "pitch", "roll"):
         line = next(x for x in neck_cfg.splitlines() if x.startswith(f"  {joint}:") and "max_speed_deg_s" in x)
@@ -148,28 +148,32 @@ def test_closed_loop_renderer_vision_pc_real_neck_turns_to_the_walker(config, dd
         walker = next(o for o in gt["objects"] if o["id"] == WALKER_ID)
         truth.append(base_direction(walker["position_base_m"]))
     # Gazes from the end of the segmenter's warm-up (no background before min_history frames) on.
-    # Not on every frame, and not always the walker: under the turning head the segmenter loses the
-    # walker for a few frames and reports occasional false movers (measured over 3 runs: 0-5 frames
-    # without a gaze, 0-2 with a false target; perception's limits, docs/perception.md "Not done").
+    # Not on every frame: under the turning head the segmenter misses the walker on a few frames
+    # (measured over 8 runs: 0-3 of 21; perception's limit, docs/perception.md "Not done").
     first = next(i for i, x in enumerate(lines) if x["gaze"] is not None)
     assert first <= 4, [x["gaze"] for x in lines]
+    gazes = [(x["gaze"], t) for x, t in zip(lines[first:], truth[first:]) if x["gaze"] is not None]
+    assert len(gazes) >= 0.8 * (FRAMES - first), (len(gazes), FRAMES - first, log)
     # The gaze sent is the walker's base-frame direction while the head turns under it (pose at the
-    # image time). A wrong pose or stamp would put it off by the head's turn (tens of degrees); what
-    # remains is perception's own error on a walker (centroid lagging its motion, 2-4 deg).
-    err = [(math.degrees(abs(x["gaze"]["azimuth_rad"] - t[0])), math.degrees(abs(x["gaze"]["elevation_rad"] - t[1])))
-           if x["gaze"] is not None else None for x, t in zip(lines, truth)]
-    on_walker = [e for e in err[first:] if e is not None and e[0] < 5.0 and e[1] < 3.0]
-    assert len(on_walker) >= 0.5 * (FRAMES - first), (err, log)
-    assert statistics.median(e[0] for e in on_walker) < 4.0, err
+    # image time): a wrong pose or stamp would put it off by the head's turn (tens of degrees).
+    # Measured: azimuth median 0.3-0.5 deg, 76-81 % within 2 deg, max 3.9 deg; elevation median
+    # 0.8-1.8 deg (max 8-10 deg: silhouette extent errors).
+    az_err = [math.degrees(abs(g["azimuth_rad"] - t[0])) for g, t in gazes]
+    el_err = [math.degrees(abs(g["elevation_rad"] - t[1])) for g, t in gazes]
+    assert statistics.median(az_err) < 1.5 and sum(e < 2.0 for e in az_err) >= 0.6 * len(az_err), az_err
+    assert statistics.median(el_err) < 3.0, el_err
     # The neck answered: it turned from straight ahead toward the walker and followed it. Over the
-    # second half of the run its yaw is on average within half the initial error of the walker's
-    # ground-truth azimuth (a still neck: ~55 deg off; measured 3-10 deg).
+    # second half of the run its yaw is on average within half the error a still neck would have
+    # (measured: 6.2-7.4 deg behind the walker, a still neck 42.5 deg; lag of the 30 deg/s neck).
     assert abs(yaw_start) < math.radians(2.0), yaw_start
     yaw_err = [math.degrees(abs(h.yaw_rad - t[0])) for h, t in zip(drawn, truth)]
-    assert statistics.mean(yaw_err[FRAMES // 2:]) < 0.5 * math.degrees(abs(truth[0][0] - yaw_start)), yaw_err
+    still_err = [math.degrees(abs(yaw_start - t[0])) for t in truth]
+    assert statistics.mean(yaw_err[FRAMES // 2:]) < 0.5 * statistics.mean(still_err[FRAMES // 2:]), (yaw_err, still_err)
     assert max(h.yaw_rad for h in drawn) > 0.6 * truth[-1][0], (yaw_err, math.degrees(truth[-1][0]))
+    # Pitch follows the noisier elevations (measured up to 3.3 deg off on average, 8 deg for a still neck).
     pitch_err = [math.degrees(abs(h.pitch_rad - t[1])) for h, t in zip(drawn, truth)]
-    assert statistics.mean(pitch_err[FRAMES // 2:]) < 3.0, pitch_err
+    still_pitch_err = [math.degrees(abs(t[1])) for t in truth]
+    assert statistics.mean(pitch_err[FRAMES // 2:]) < 0.6 * statistics.mean(still_pitch_err[FRAMES // 2:]), pitch_err
     # After the stream ends the neck holds: at the last target it was sent, or, when the last frame
     # had none ("no target" = hold), about where it was.
     hold = lines[-1]["gaze"]["azimuth_rad"] if lines[-1]["gaze"] is not None else drawn[-1].yaw_rad
