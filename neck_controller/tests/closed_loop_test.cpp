@@ -133,6 +133,31 @@ TEST(ClosedLoop, HardStopHomingFindsPitchAndRollZero) {
   EXPECT_NEAR(rad_to_deg(truth[kRoll]), 0.0, 0.3);
 }
 
+TEST(ClosedLoop, EnableRestingOnThePitchStopLiftsToTheSoftLimitWithoutFault) {
+  // A head without brakes is powered up resting on its stop: the contact is closed before
+  // ENABLE, which is no fault (only a contact closing while active is). READY's hold set-point is
+  // clamped into the soft range like every target, so the trajectory lifts the head off the stop
+  // to the soft limit (stop 40° − margin 2°), jerk-limited, and holds there.
+  Loop loop;
+  loop.run(1500);  // unpowered: the head falls onto its lower pitch stop
+  const Vec3 rest = loop.truth();
+  ASSERT_LT(rest[kPitch], deg_to_rad(-39.9));
+  ASSERT_EQ(loop.command(Command::Kind::enable).code, Result::ok);
+  const double soft_min = loop.ctl.config().range.soft_min(kPitch);
+  double lowest = rest[kPitch], highest = rest[kPitch];
+  for (int i = 0; i < 2000; ++i) {
+    loop.cycle();
+    lowest = std::min(lowest, loop.truth()[kPitch]);
+    highest = std::max(highest, loop.truth()[kPitch]);
+  }
+  EXPECT_EQ(loop.ctl.mode(), Mode::ready);
+  EXPECT_EQ(loop.ctl.telemetry().fault_count, 0);
+  EXPECT_DOUBLE_EQ(loop.ctl.telemetry().target_rad[kPitch], soft_min);
+  EXPECT_GT(lowest, rest[kPitch] - deg_to_rad(0.05)) << "not pushed into the stop";
+  EXPECT_LT(highest, soft_min + deg_to_rad(0.2)) << "no overshoot past the soft limit";
+  EXPECT_NEAR(loop.ctl.telemetry().position_rad[kPitch], soft_min, deg_to_rad(0.01));
+}
+
 TEST(ClosedLoop, LockedRotorIsAFollowingErrorFault) {
   Loop loop;
   ASSERT_TRUE(loop.home_and_ready());

@@ -271,6 +271,25 @@ TEST(Watchdog, CorruptFramesBeyondBudgetFault) {
   EXPECT_TRUE(outputs_off(loop.last));
 }
 
+TEST(Watchdog, LongCorruptBurstDelaysTheResetOnlyByOneFrameOfLeak) {
+  Loop loop;
+  ASSERT_TRUE(loop.home_and_ready());
+  const auto& w = loop.ctl.config().watchdog;
+  loop.drives.corrupt_feedback(kMotorA, 1);
+  for (int i = 0; i < 2000; ++i) loop.cycle();  // a burst far beyond the budget
+  ASSERT_EQ(loop.ctl.mode(), Mode::fault);
+  loop.drives.corrupt_feedback(kMotorA, 0);
+  int cycles = 0;
+  while (loop.command(K::reset_fault).code != Result::ok && cycles < 10000) {
+    loop.cycle();
+    ++cycles;
+  }
+  EXPECT_EQ(loop.ctl.mode(), Mode::disabled);
+  // One frame over the budget at most, leaking e2e_leak_per_cycle: 1 / leak cycles (+1 rounding).
+  EXPECT_LE(cycles, static_cast<int>(std::ceil(1.0 / w.e2e_leak_per_cycle)) + 1);
+  EXPECT_GE(cycles, 1);
+}
+
 TEST(Watchdog, OccasionalCorruptFramesAreTolerated) {
   Loop loop;
   ASSERT_TRUE(loop.home_and_ready());

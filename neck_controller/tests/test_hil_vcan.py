@@ -11,11 +11,20 @@ step responses, then the faults (those that lose the position come last). Sine/g
 measured in real time on the host (test_tracking.py): a Python stream cannot be paced per step.
 Homing uses 57 deg/s search speed and 20 deg yaw search travel (config/neck_controller.yaml: 17.2, 9.2)
 only to need fewer steps.
+
+Start-up is step-exact: the rig's plant has spring-applied holding brakes on motors A and B
+(sim_motor ``pitch_roll_motor.brake_holding_mnm``, engaged while a drive is unpowered), so the
+DISABLED head stays where it is however many lockstep steps DDS start-up takes in wall time. (Without
+them the unpowered head sank under gravity for that many steps and, on a fast VM, reached its pitch
+stop just after ENABLE: FAULT "drive A: stop contact closed".) The unbraked case — a head powered up
+resting on its stop — is reproduced step-exactly with the bench's brake release lever
+(test_homing_from_resting_on_pitch_stop).
 """
 from __future__ import annotations
 
 import math
 import os
+import select
 import subprocess
 import time
 
@@ -25,7 +34,7 @@ import yaml
 
 from hil import testing
 from hil.client import testing as ct
-from hil.client.client import REQUEST_KINDS, Client, joint_target, mode_name
+from hil.client.client import REQUEST_KINDS, Client, gaze_target, joint_target, mode_name
 from hil.protocol import can as pc
 from hil.protocol import dds as hil_dds
 from hil.testbench.process import SimMotor
@@ -35,21 +44,16 @@ from neck_process import NeckProcess
 pytestmark = pytest.mark.vcan
 
 CONFIG = testing.REPO / "config" / "neck_controller.yaml"
+SIM_CONFIG = testing.REPO / "config" / "sim_motor.yaml"
+# Holding brake per pitch/roll motor: 50 mN·m at the shaft = 6.9 N·m at the 138:1 gear output,
+# against at most ~0.8 N·m of gravity on pitch (1.5 kg, centre of mass 2 cm forward, 5 cm up).
+BRAKE_MNM = 50.0
 JOINTS = ("yaw", "pitch", "roll")
 CPR = 2000
 RATIO = (60.0, 138.0, 138.0)
 COUNTS_PER_RAD = [CPR * n / (2 * math.pi) for n in RATIO]  # joint rad -> motor counts (pitch/roll via the differential: per motor)
 FB_IDS = [pc.DRIVE_FB_BASE + n for n in (1, 2, 3)]
 WALL_LIMIT_S = 300.0  # a step-budgeted loop fails instead of hanging if the lockstep stops
-
-# Known race (issue #5, open): the rig starts DISABLED and the unpowered head sinks under gravity
-# for as many lockstep steps as the DDS start-up (discovery, take_control, enable) takes in wall
-# time. On a fast VM it nears the pitch stop, the contact closes just after ENABLE, and the
-# controller faults ("drive A: stop contact closed"): seen in 1 of 3 clean-clone runs, then 10/10
-# passing on rerun. Until the start-up is step-exact these tests report XFAIL instead of failing
-# CI when the race is hit, and XPASS (still asserting everything) when it is not.
-HOMING_RACE = pytest.mark.xfail(strict=False, reason="start-up race: the unpowered head may reach its pitch stop "
-                                "before ENABLE, faulting the controller (issue #5)")
 
 
 def _config(tmp_path) -> str:
@@ -58,6 +62,14 @@ def _config(tmp_path) -> str:
     cfg["homing"]["speed_deg_s"] = 57.0
     cfg["homing"]["yaw_search_deg"] = 20.0  # the index (DRIVE_STATUS every 100 steps) needs more travel at 57 deg/s
     path = tmp_path / "neck_controller.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    return str(path)
+
+
+def _sim_config(tmp_path) -> str:
+    cfg = yaml.safe_load(SIM_CONFIG.read_text())
+    cfg["pitch_roll_motor"]["brake_holding_mnm"] = BRAKE_MNM
+    path = tmp_path / "sim_motor.yaml"
     path.write_text(yaml.safe_dump(cfg))
     return str(path)
 
@@ -84,7 +96,7 @@ class Rig:
         os.environ["CYCLONEDDS_URI"] = self.env["CYCLONEDDS_URI"]
         os.environ["PANOHEAD_QOS_FILE"] = qos
         hil_dds._profiles = None  # hil.protocol.dds caches the default file's profiles
-        self.sim = SimMotor(clock="lockstep", can="vcan0").start()
+        self.sim = SimMotor(clock="lockstep", can="vcan0", config=_sim_config(tmp_path)).start()
         self.tb = self.sim.bench()
         self.neck = NeckProcess(["--config", _config(tmp_path), "--backend", "can", "--can", "vcan0",
                                  "--dds-domain", self.domain, "--status-every", "0"], self.env)
@@ -151,14 +163,18 @@ class Wire:
     def __init__(self, db):
         self.db = db
         self.proc = subprocess.Popen(["candump", "-L", "vcan0"], stdout=subprocess.PIPE, text=True)
-        time.sleep(0.3)
+        # Listening once it prints its first frame (the lockstep bus is never quiet): a fixed
+        # sleep was not always enough for candump to start in the emulated VM.
+        ready, _, _ = select.select([self.proc.stdout], [], [], 60.0)
+        assert ready, "candump printed nothing within 60 s"
+        self._first = self.proc.stdout.readline()
 
     def stop(self):
         time.sleep(0.3)
         self.proc.terminate()
         out, _ = self.proc.communicate(timeout=10)
         self.frames = []
-        for line in out.splitlines():
+        for line in (self._first + out).splitlines():
             parts = line.split()
             if len(parts) == 3 and "#" in parts[2]:
                 fid, data = parts[2].split("#")
@@ -166,20 +182,81 @@ class Wire:
         return self
 
     def steps(self):
-        """[{step, enable (CMD before SYNC(step)), fb (node ids answering SYNC(step)), estop_frames}]"""
+        """[{step, enable (CMD before SYNC(step)), fb (node ids answering SYNC(step)), estop_before,
+        frames (every drive frame after SYNC(step), before the next SYNC: (id, data))}].
+        The controller computes the DRIVE_CMD before SYNC(step + 1) from the frames of step, so
+        a reaction to a frame of step T shows first in the record of step T + 1."""
         out, cmd, cur, estops = [], None, None, 0
         for fid, data in self.frames:
             if fid == pc.DRIVE_CMD_ID:
                 cmd = pc.decode(self.db, fid, data, check_crc=False)
             elif fid == pc.SYNC_ID:
-                cur = {"step": data[0] | data[1] << 8, "fb": set(), "estop_before": estops,
+                cur = {"step": data[0] | data[1] << 8, "fb": set(), "estop_before": estops, "frames": [],
                        "enable": None if cmd is None else (cmd["enable_yaw"], cmd["enable_a"], cmd["enable_b"])}
                 out.append(cur)
-            elif fid in FB_IDS and cur is not None:
-                cur["fb"].add(FB_IDS.index(fid))
             elif fid == pc.ESTOP_ID:
                 estops += 1
+            elif cur is not None:
+                if fid in FB_IDS:
+                    cur["fb"].add(FB_IDS.index(fid))
+                cur["frames"].append((fid, data))
         return out
+
+
+def _decoded(db, fid, data):
+    """The frame's signals, or None when its E2E CRC (or length) is bad."""
+    try:
+        return pc.decode(db, fid, data)
+    except pc.ProtocolError:
+        return None
+
+
+def e2e_trigger(db, steps, drive, budget_frames=10.0, leak_per_cycle=0.01, timeout_cycles=3):
+    """Replays the controller's per-drive watchdogs (config/neck_controller.yaml: e2e_budget_frames,
+    e2e_leak_per_s x period, feedback_timeout_periods) on the wire log: a DRIVE_FB or DRIVE_STATUS
+    with a bad CRC, a repeated (stale) counter, or a counter gap (lost frames) feeds the leaky
+    bucket; a step without a valid DRIVE_FB counts as missing. Returns (step, 'no feedback' |
+    'corrupt/stale/lost') of the first step that trips one, or (None, None)."""
+    fb_id, st_id = pc.DRIVE_FB_BASE + drive + 1, pc.DRIVE_STATUS_BASE + drive + 1
+    level, missed, last = 0.0, 0, {fb_id: None, st_id: None}
+    for s in steps:
+        if s["enable"] is None:
+            continue
+        bad, valid_fb = 0, False
+        for fid, data in s["frames"]:
+            if fid not in last:
+                continue
+            sig = _decoded(db, fid, data)
+            if sig is None:
+                bad += 1
+                continue
+            c, prev = sig["counter"], last[fid]
+            if prev is not None and c == prev:
+                bad += 1
+                continue
+            if fid == fb_id and prev is not None:
+                bad += (c - prev - 1) % 16
+            last[fid] = c
+            valid_fb |= fid == fb_id
+        missed = 0 if valid_fb else missed + 1
+        level = max(0.0, level + bad - leak_per_cycle)
+        if missed >= timeout_cycles:
+            return s["step"], "no feedback"
+        if level > budget_frames:
+            return s["step"], "corrupt/stale/lost"
+    return None, None
+
+
+def reaction(steps, trigger_step):
+    """Steps from the trigger to the first DRIVE_CMD with every output off (1 = the very next command)."""
+    off = first(steps, outputs_off, after=trigger_step)
+    return None if off is None else off - trigger_step
+
+
+def fault_step(st, text_part):
+    """Controller step of the first status fault whose text contains text_part (since_ns: lockstep ms)."""
+    f = next((f for f in st.faults if text_part in f.text), None)
+    return None if f is None else f.since_ns // 1_000_000
 
 
 def first(steps, pred, after=None):
@@ -194,10 +271,20 @@ def outputs_off(s):
 
 
 # ------------------------------------------------------------------------------------- tests
-@HOMING_RACE
 def test_homing_then_ready(rig):
     rig.request("take_control")
+    before = rig.tb.truth()
+    # However long DDS start-up took (in steps, printed), the unpowered head stayed put: its brakes
+    # hold it within the gears' play (0.1 deg total backlash) and no stop contact is near.
+    print(f"start-up: ENABLE after {before.step} lockstep steps (wall-time dependent); pitch "
+          f"{math.degrees(before.joint_angle_rad[1]):.4f} deg, roll {math.degrees(before.joint_angle_rad[2]):.4f} deg")
+    assert before.motors[1].brake_engaged and before.motors[2].brake_engaged
+    assert not before.motors[0].brake_engaged, "no brake on yaw"
+    assert abs(before.joint_angle_rad[1]) < math.radians(0.1) and abs(before.joint_angle_rad[2]) < math.radians(0.1)
+    assert not any(before.contacts.values())
     rig.request("enable")
+    # Powered drives release their brakes (power-off brakes).
+    rig.tb.wait_for(lambda t: not t.motors[1].brake_engaged and not t.motors[2].brake_engaged, timeout_s=60)
     s0 = rig.sim_step()
     rig.request("home")
     rig.status(mode="READY", homed=True, timeout_s=240)
@@ -207,15 +294,27 @@ def test_homing_then_ready(rig):
         assert abs(t.joint_angle_rad[j]) < math.radians(0.5), f"{JOINTS[j]} not at zero after homing"
 
 
+def _count_offsets(rig):
+    """(truth, true minus controller encoder count per motor), read while the counts stand still:
+    truth and joint state are sampled at different steps, so a moving count would differ by the
+    motion in between, not by lost counts."""
+    wall_deadline = time.monotonic() + WALL_LIMIT_S
+    while True:
+        t0 = rig.tb.truth()
+        js = rig.joint_state()
+        t1 = rig.tb.truth()
+        if all(t0.motors[m].encoder_count == t1.motors[m].encoder_count for m in range(3)) and js.stamp_ns // 1_000_000 >= t0.step - 1:
+            return t1, [t1.motors[m].encoder_count - js.motors[m].encoder_count for m in range(3)]
+        assert time.monotonic() < wall_deadline, "encoder counts never stood still"
+
+
 def _step_response(rig, joint, size_rad, budget_steps):
     """Overshoot from ground truth (Modbus); settling and steady state in encoder counts from the
     controller's joint state (DDS, stamp = step x 1 ms in lockstep). Ground truth also carries the
     gears' compliance and backlash (~0.1 deg), so its final error is reported, not held to 2 counts."""
     target = [0.0, 0.0, 0.0]
     target[joint] = size_rad
-    truth_before = rig.tb.truth()
-    js0 = rig.joint_state()
-    offsets = [truth_before.motors[m].encoder_count - js0.motors[m].encoder_count for m in range(3)]
+    truth_before, offsets = _count_offsets(rig)
     s0 = truth_before.step
     rig.request("joint_target", joint=joint_target(position_rad=target))
     peak, measured = -1e9, {}
@@ -228,8 +327,8 @@ def _step_response(rig, joint, size_rad, budget_steps):
         measured[js.stamp_ns // 1_000_000 - s0] = js.joints[joint].position_rad
         if t.step - s0 > budget_steps:
             break
+    t_end, end_offsets = _count_offsets(rig)
     js = rig.joint_state()
-    t_end = rig.tb.truth()
     overshoot = max(0.0, peak - abs(size_rad)) / abs(size_rad)
     err_counts = abs(js.joints[joint].position_rad - size_rad) * COUNTS_PER_RAD[joint]
     truth_err = abs(t_end.joint_angle_rad[joint] - size_rad)
@@ -246,11 +345,10 @@ def _step_response(rig, joint, size_rad, budget_steps):
     assert truth_err < math.radians(0.3)
     # The controller's encoder reading stayed consistent with the plant's true count (none lost).
     for m in range(3):
-        assert abs(t_end.motors[m].encoder_count - js.motors[m].encoder_count - offsets[m]) <= 2
+        assert abs(end_offsets[m] - offsets[m]) <= 2
     return settle_step
 
 
-@HOMING_RACE
 def test_step_pitch_10deg(rig):
     _step_response(rig, 1, math.radians(10), 600)
 
@@ -268,24 +366,58 @@ def _back_to_zero(rig, budget_steps=1500):
         assert t.step - s0 < budget_steps, f"not back at zero: {[j.position_rad for j in js.joints]}"
 
 
-@HOMING_RACE
 def test_step_roll_10deg(rig):
     _back_to_zero(rig)
     _step_response(rig, 2, math.radians(10), 600)
 
 
-@HOMING_RACE
 def test_step_yaw_60deg(rig):
     _back_to_zero(rig)
     _step_response(rig, 0, math.radians(60), 1000)
 
 
+def test_homing_from_resting_on_pitch_stop(rig):
+    """The start-up race made deterministic: the brakes released by hand, the unpowered head sinks
+    onto its pitch stop and rests there (a head without brakes is powered up that way). ENABLE
+    with the contact already closed is no fault (only a contact closing while active is); READY's
+    hold set-point is clamped into the soft range, so the head is lifted to the soft limit (-38 deg)
+    and held; homing then finds the + stops and returns to zero."""
+    _back_to_zero(rig)
+    rig.request("disable")
+    rig.tb.inject(brake_release=True)
+    t = rig.tb.wait_for(lambda t: t.contacts["pitch_min"] and abs(t.joint_speed_rad_s[1]) < 1e-3, timeout_s=WALL_LIMIT_S)
+    rig.tb.wait_for(lambda u: u.step > t.step + 200, timeout_s=WALL_LIMIT_S)  # let it settle on the stop
+    rig.tb.inject(brake_release=False)
+    rest = rig.tb.truth()
+    assert rest.contacts["pitch_min"] and abs(rest.joint_speed_rad_s[1]) < 1e-2, f"not resting on the stop: {rest}"
+    rig.request("enable")
+    st = rig.status(mode="READY")
+    assert not st.faults, [f.text for f in st.faults]
+    held = rig.tb.wait_for(lambda u: u.step > rest.step + 300, timeout_s=WALL_LIMIT_S)
+    assert rig.client.status is not None and mode_name(rig.client.status.mode) == "READY", [f.text for f in rig.client.status.faults]
+    assert abs(held.joint_angle_rad[1] - math.radians(-38.0)) < math.radians(0.2), "held at the soft limit"
+    assert not held.contacts["pitch_min"]
+    s0 = rig.sim_step()
+    rig.request("home")
+    rig.status(mode="HOMING", homed=False)  # the READY/homed status of before must not count
+    rig.status(mode="READY", homed=True, timeout_s=400)
+    t_end = rig.tb.truth()
+    print(f"resting on the pitch stop at {math.degrees(rest.joint_angle_rad[1]):.3f} deg; ENABLE: READY, held "
+          f"{math.degrees(held.joint_angle_rad[1]):.3f} deg; homing from there: {t_end.step - s0} steps, truth joints "
+          f"{[round(math.degrees(a), 3) for a in t_end.joint_angle_rad]} deg")
+    for j in range(3):
+        assert abs(t_end.joint_angle_rad[j]) < math.radians(0.5), f"{JOINTS[j]} not at zero after homing from the stop"
+
+
 def _recover(rig, rehome=False):
     rig.tb.clear()
-    for _ in range(50):
+    # A drive's E2E bucket drains 1 frame per 100 steps once the link is clean: retry until then.
+    wall_deadline = time.monotonic() + WALL_LIMIT_S
+    while True:
         rep = rig.client.request(REQUEST_KINDS["reset_fault"], timeout_s=10)
         if rep.code.name == "OK":
             break
+        assert time.monotonic() < wall_deadline, f"reset_fault still refused: {rep.message}"
         time.sleep(0.1)
     rig.status(mode="DISABLED")
     rig.request("enable")
@@ -295,7 +427,6 @@ def _recover(rig, rehome=False):
     rig.status(mode="READY")
 
 
-@HOMING_RACE
 def test_estop_can_frame_stops_next_cycle(rig):
     rig.request("joint_target", joint=joint_target(position_rad=[0.5, 0, 0]))
     bus_counter = 0
@@ -339,40 +470,195 @@ def test_estop_modbus_line(rig):
     _recover(rig)
 
 
-@HOMING_RACE
-def test_stall_faults(rig):
-    rig.tb.inject("mota", stall=True)
-    rig.request("joint_target", joint=joint_target(position_rad=[0, math.radians(10), 0]))
-    st = rig.status(mode="FAULT")
-    texts = [f.text for f in st.faults]
-    print(f"stall: faults {texts}")
-    assert texts
-    t = rig.tb.truth()
-    # Never driven past the commanded side; once the outputs are off the head may sink onto its
-    # pitch stop under gravity (an unpowered head does), which is not a commanded motion.
-    assert t.joint_angle_rad[1] < math.radians(11)
-    assert all(m.drive_state != "enabled" for m in t.motors)
-    _recover(rig)
+def _stream_then_watch_hold(rig, client, silence, budget_steps=3000):
+    """Streams one far gaze sample (yaw 1 rad: the trajectory needs ~500 steps to get there) from
+    `client`, then `silence()` (stop streaming, or vanish). Returns (step the sample's target
+    appeared in the joint state, step of the yaw speed peak = where the hold began to decelerate,
+    step at which the held trajectory came to rest and its target moved to the stopping point).
+    An unheld trajectory to 1 rad would accelerate to ~3 rad/s and peak only ~300 steps in."""
+    client.stream_gaze(gaze_target(azimuth_rad=1.0))
+    samples, applied, held = [], None, None
+    wall_deadline = time.monotonic() + WALL_LIMIT_S
+    silenced = False
+    while held is None:
+        assert time.monotonic() < wall_deadline, f"no hold seen; last joint state {samples[-1:] }"
+        js = rig.joint_state()
+        if js is None:
+            continue
+        step, tgt = js.stamp_ns // 1_000_000, js.joints[0].target_rad
+        samples.append((step, tgt, js.joints[0].position_rad, js.joints[0].velocity_rad_s))
+        if applied is None and abs(tgt - 1.0) < 1e-6:
+            applied = step
+            silence()
+            silenced = True
+        elif applied is not None and abs(tgt - 1.0) > 1e-6:
+            held = step
+        assert not samples or samples[-1][0] - samples[0][0] < budget_steps, "hold not reached within the step budget"
+    assert silenced
+    after = [s for s in samples if s[0] >= applied]
+    peak = max(after, key=lambda s: s[3])
+    return applied, peak[0], held, peak[3]
 
 
-def test_corrupt_frames_beyond_budget_fault(rig):
+def _settled_hold(rig, hold_target_rad, budget_steps=1500):
+    """The decelerated head comes to rest at the hold target (not at the streamed 1 rad)."""
+    s0 = rig.sim_step()
+    while True:
+        js = rig.joint_state()
+        t = rig.tb.truth()
+        if abs(js.joints[0].velocity_rad_s) < 1e-3 and abs(js.joints[0].position_rad - hold_target_rad) < 2e-3:
+            return js
+        assert t.step - s0 < budget_steps, f"not at rest at the hold point {hold_target_rad}: {js.joints[0]}"
+
+
+def test_gaze_stream_deadline_decelerates_to_hold_in_steps(rig):
+    """Owner's gaze stream deadline (step-based in lockstep; set to 100 ms = 100 steps here through
+    set_parameters to keep the VM run short): hold begins 100 steps after the last sample, to within
+    the joint-state period (10 steps) on each side, and the head decelerates to rest short of the
+    streamed target."""
+    cfg = yaml.safe_load(CONFIG.read_text())["trajectory"]["yaw"]
+    # After the hold begins, the set-point still speeds up until its acceleration is ramped to zero
+    # at the jerk limit: at most max_accel / max_jerk (20 / 300 rad/s^2/s^3 = 67 steps).
+    ramp_steps = math.ceil(1000.0 * cfg["max_accel_deg_s2"] / cfg["max_jerk_deg_s3"])
+    rep = rig.request("set_parameters", parameters=[("gaze_deadline_s", 0.1)])
+    try:
+        applied, peak, rest, v_peak = _stream_then_watch_hold(rig, rig.client, lambda: None)
+    finally:
+        rig.request("set_parameters", parameters=[("gaze_deadline_s", 0.5)])
+    js = rig.joint_state()
+    hold_target = js.joints[0].target_rad
+    print(f"gaze deadline 100 steps: sample applied at step {applied}, deceleration from {v_peak:.3f} rad/s began "
+          f"at step {peak} ({peak - applied} steps), at rest at the hold point {hold_target:.4f} rad at step {rest}")
+    # 100 steps, plus the acceleration ramp-down and the servo's and the measured-speed filter's lag
+    # (alpha 0.1: ~10 steps; 20 allowed); an unheld trajectory would accelerate on to 3 rad/s.
+    assert 100 <= peak - applied <= 100 + ramp_steps + 20
+    assert v_peak < 2.5
+    assert hold_target < 1.0 - 1e-3, "held short of the streamed target (it was still moving)"
+    rig.status(mode="READY")
+    _settled_hold(rig, hold_target)
+    assert rep.code.name == "OK"
+    _back_to_zero(rig)
+
+
+def test_owner_liveliness_lost_decelerates_to_hold(rig):
+    """The owning client vanishes (its participant is deleted while it streams): the server sees
+    the owner's liveliness lost and decelerates to hold. DDS delivers that in wall time: the bound
+    asserted is 500 steps (0.5 s of simulated time; the VM runs ~20-50 steps/s, so that is 10-25 s
+    of wall time for a notice that arrives in well under a second)."""
+    rig.request("release_control")
+    other = Client(domain_id=rig.domain)
+    closed = {}
+
+    def vanish():
+        closed["step"] = rig.sim_step()
+        other.close()
+    try:
+        assert other.wait_for_server(30.0)
+        rep = other.request(REQUEST_KINDS["take_control"], timeout_s=10)
+        assert rep.code.name == "OK", rep.message
+        applied, peak, rest, v_peak = _stream_then_watch_hold(rig, other, vanish)
+        st = rig.status(mode="READY")
+        no_owner = not st.has_owner
+    finally:
+        if "step" not in closed:
+            other.close()
+        # The rig's client owns control again for the tests that follow (once the server has
+        # noticed the other one gone).
+        wall_deadline = time.monotonic() + WALL_LIMIT_S
+        while rig.client.request(REQUEST_KINDS["take_control"], timeout_s=10).code.name != "OK":
+            assert time.monotonic() < wall_deadline, "take_control refused after the owner vanished"
+            time.sleep(0.2)
+    print(f"owner vanished at step {closed['step']} (target applied at step {applied}), deceleration from "
+          f"{v_peak:.3f} rad/s began at step {peak} ({peak - closed['step']} steps after the close), at rest at step {rest}")
+    assert 0 <= peak - closed["step"] <= 500
+    assert no_owner
+    _settled_hold(rig, rig.joint_state().joints[0].target_rad)
+    _back_to_zero(rig)
+
+
+def test_stall_faults_within_3_cycles_of_the_stall_report(rig):
     wire = Wire(rig.db)
     try:
-        rig.tb.inject("mota", corrupt_permille=1000)
+        rig.tb.inject("mota", stall=True)
+        rig.request("joint_target", joint=joint_target(position_rad=[0, math.radians(10), 0]))
         st = rig.status(mode="FAULT")
     finally:
         steps = wire.stop().steps()
     texts = [f.text for f in st.faults]
-    # Every frame corrupt: discarded frames are missing feedback, so the 3-cycle timeout usually
-    # fires before the error budget (10 frames); either names drive A. Both lose the position.
-    print(f"corrupt frames: faults {texts}")
+    status_a = pc.DRIVE_STATUS_BASE + 2
+    stalled = first(steps, lambda s: any(fid == status_a and (sig := _decoded(rig.db, fid, d)) is not None
+                                         and int(sig["faults"]) & int(pc.Fault.STALL) for fid, d in s["frames"]))
+    n = reaction(steps, stalled) if stalled is not None else None
+    print(f"stall: DRIVE_STATUS A with the stall bit after SYNC({stalled}), outputs off {n} cycles later, "
+          f"FAULT at step {fault_step(st, 'drive A')}; faults {texts}")
+    assert stalled is not None, "no stall bit on the wire"
+    assert n is not None and 1 <= n <= 3
     assert any(t.startswith("drive A") for t in texts)
-    off = first(steps, outputs_off)
-    assert off is not None
+    t = rig.tb.truth()
+    # Never driven past the commanded side; with the outputs off the brakes hold the head.
+    assert t.joint_angle_rad[1] < math.radians(11)
+    assert all(m.drive_state != "enabled" for m in t.motors)
+    assert t.motors[1].brake_engaged and t.motors[2].brake_engaged
+    _recover(rig)
+
+
+def _ready_and_drained(rig):
+    """READY, with every drive's E2E bucket empty: a previous fault test leaves it up to one frame
+    over the budget (11), draining 0.01 per step, and the replay below starts from zero."""
+    if rig.client.status is not None and mode_name(rig.client.status.mode) in ("FAULT", "ESTOP"):
+        _recover(rig)
+    s0 = rig.sim_step()
+    rig.tb.wait_for(lambda t: t.step > s0 + 1200, timeout_s=WALL_LIMIT_S)
+    rig.status(mode="READY")
+
+
+def _e2e_fault(rig, inject, expect_kind):
+    _ready_and_drained(rig)
+    wire = Wire(rig.db)
+    try:
+        rig.tb.inject("mota", **inject)
+        st = rig.status(mode="FAULT")
+    finally:
+        steps = wire.stop().steps()
+    texts = [f.text for f in st.faults]
+    trig, kind = e2e_trigger(rig.db, steps, 1)
+    n = reaction(steps, trig) if trig is not None else None
+    print(f"{inject}: watchdog replay trips '{kind}' at step {trig}, outputs off {n} cycles later, "
+          f"FAULT at step {fault_step(st, 'drive A')}; faults {texts}")
+    assert trig is not None, "the replayed watchdog never tripped"
+    if expect_kind is not None:
+        assert kind == expect_kind
+    assert texts and texts[0].startswith("drive A") and kind in texts[0], f"first fault {texts[0]!r}, replay says {kind!r}"
+    assert n is not None and 1 <= n <= 3
+    fs = fault_step(st, kind)
+    assert fs is not None and 0 <= fs - trig <= 3
+    return st
+
+
+def test_stale_frames_beyond_budget_fault_within_3_cycles(rig):
+    # Every frame of drive A sent twice: the copies repeat the counter (stale), the originals keep
+    # the feedback alive, so only the E2E budget (10 frames, leaking 10/s) can trip.
+    _e2e_fault(rig, {"repeat_permille": 1000}, "corrupt/stale/lost")
+    _recover(rig)
+
+
+def test_corrupt_frames_beyond_budget_fault_within_3_cycles(rig):
+    # 30 % of drive A's frames corrupt (seeded, so the same frames every run): each costs the CRC
+    # error and then the counter gap; whichever watchdog the replay says trips first must be the
+    # one reported, within 3 cycles.
+    _e2e_fault(rig, {"corrupt_permille": 300}, None)
+    _recover(rig)
+
+
+def test_corrupt_every_frame_feedback_timeout_within_3_cycles(rig):
+    # Every frame corrupt: discarded frames are missing feedback, so the 3-cycle timeout fires
+    # before the error budget (3 frames + 0 gaps < 10).
+    _e2e_fault(rig, {"corrupt_permille": 1000}, "no feedback")
     _recover(rig)
 
 
 def test_silent_node_feedback_timeout_within_3_steps(rig):
+    _ready_and_drained(rig)
     wire = Wire(rig.db)
     try:
         rig.tb.inject("motb", silent=True)
@@ -389,14 +675,30 @@ def test_silent_node_feedback_timeout_within_3_steps(rig):
     assert not rig.status().homed  # position continuity lost: homing needed again
 
 
-def test_encoder_jump_faults(rig):
+def test_encoder_jump_faults_within_3_cycles(rig):
+    _ready_and_drained(rig)
     wire = Wire(rig.db)
     try:
         rig.tb.inject("yaw", count_jump=20000)
         st = rig.status(mode="FAULT")
     finally:
-        wire.stop()
+        steps = wire.stop().steps()
     texts = [f.text for f in st.faults]
-    print(f"encoder jump: {texts}")
-    assert any("jump" in t or "encoder" in t for t in texts)
+    fb_yaw, prev, jumped = pc.DRIVE_FB_BASE + 1, None, None
+    for s in steps:
+        for fid, d in s["frames"]:
+            sig = _decoded(rig.db, fid, d) if fid == fb_yaw else None
+            if sig is None:
+                continue
+            c = int(sig["encoder_count"])
+            if prev is not None and jumped is None and abs((c - prev + 32768) % 65536 - 32768) > 16384:
+                jumped = s["step"]
+            prev = c
+    n = reaction(steps, jumped) if jumped is not None else None
+    print(f"encoder jump: jumped DRIVE_FB yaw after SYNC({jumped}), outputs off {n} cycles later, "
+          f"FAULT at step {fault_step(st, 'jump')}; {texts}")
+    assert any("jump" in t for t in texts)
+    assert jumped is not None and n is not None and 1 <= n <= 3
+    fs = fault_step(st, "jump")
+    assert fs is not None and 0 <= fs - jumped <= 3
     rig.tb.clear()

@@ -532,7 +532,9 @@ ControlOutput Controller::step(const ControlInput& in) {
       ++missed_[m];
       if (missed_[m] >= w.feedback_timeout_cycles && active(mode_)) fault(FaultCode::feedback_timeout, m, missed_[m], in.now_ns);
     }
-    e2e_level_[m] = std::max(0.0, e2e_level_[m] + d.bad_frames - w.e2e_leak_per_cycle);
+    // The bucket saturates one frame above its budget: however long a burst lasts, the cause is
+    // gone (reset allowed) one frame's leak time (1 / leak) after the link is clean again.
+    e2e_level_[m] = std::clamp(e2e_level_[m] + d.bad_frames - w.e2e_leak_per_cycle, 0.0, w.e2e_budget_frames + 1.0);
     if (e2e_level_[m] > w.e2e_budget_frames && mode_ != Mode::fault) fault(FaultCode::e2e_errors, m, e2e_level_[m], in.now_ns);
     if (d.status) {
       drive_faults_[m] = d.faults;
