@@ -225,3 +225,25 @@ def test_unanswered_request_does_not_block_the_frame_loop(rendered, config, dds,
     assert first <= 3 and set(links[first:]) == {"taking_control"}, (links, r.stderr)
     assert neck.requests == [neck.T.REQ_TAKE_CONTROL], neck.requests
     assert "no reply within" not in r.stderr, r.stderr
+
+
+def test_spool_drop_late_processes_the_newest_and_counts_the_dropped(rendered, config, dds, tmp_path):
+    """A spool whose 8 frames are all listed before vision_pc starts: with drop_late only the newest
+    is processed; the 7 others are reported, counted `dropped` in the record, and count toward
+    --max-frames (8), which ends the run."""
+    import shutil
+    domain, env = dds
+    spool = tmp_path / "spool"
+    shutil.copytree(rendered, spool, ignore=shutil.ignore_patterns("masks", "gt"))
+    cfg = tmp_path / "vision_pc.yaml"
+    text = config.read_text()
+    assert "  drop_late: false " in text
+    cfg.write_text(text.replace("  drop_late: false ", "  drop_late: true "))
+    rec = tmp_path / "rec.jsonl"
+    r = run(cfg, domain, env, "--spool", str(spool), "--record", str(rec), "--max-frames", str(FRAMES))
+    assert r.returncode == 0, r.stderr
+    lines = records(rec)
+    assert [x["frame"] for x in lines] == [f"{FRAMES - 1:06d}"], r.stderr
+    assert lines[0]["source"]["dropped"] == FRAMES - 1
+    assert f"spool: {FRAMES - 1} late frame(s) skipped, up to {FRAMES - 2:06d}" in r.stderr, r.stderr
+    assert "stopped (--max-frames)" in r.stderr and f"skipped camera frames: {FRAMES - 1} dropped" in r.stderr, r.stderr

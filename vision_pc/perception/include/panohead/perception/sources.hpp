@@ -46,8 +46,9 @@ struct SourceFrame {
   double read_ms = 0;           // decode (imread / retrieve) of both images
 };
 
-// Frames skipped, cumulative. Per camera frame except skipped_pairs (spool/PNG frame pairs that
-// could not be decoded or were dropped as late, which count toward `--max-frames`).
+// Frames skipped, cumulative: camera frames for VideoCapture sources, listed frame pairs for the
+// spool and PNG directories (whose two images share one name). skipped_pairs: spool/PNG pairs that
+// could not be decoded or were dropped, and pairs the pipeline refused; they count toward `--max-frames`.
 struct SourceCounts {
   std::int64_t dropped = 0;     // spool drop_late: skipped because newer frames were pending
   std::int64_t late = 0;        // arrived out of order, older than a frame already paired
