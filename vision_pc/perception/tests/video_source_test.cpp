@@ -252,6 +252,47 @@ TEST(PerceptionSourcesVideo, UnreadableFileIsAClearError) {
   }
 }
 
+std::string gst_test_source(int buffers, int fps) {
+  return "videotestsrc num-buffers=" + std::to_string(buffers) + " is-live=true ! video/x-raw,width=160,height=120,framerate=" +
+         std::to_string(fps) + "/1 ! videoconvert ! appsink";
+}
+
+// A live source for real without a camera: GStreamer's videotestsrc (is-live: grab() waits for each
+// frame like a camera does), opened through the same VideoCapture path as a GStreamer camera.
+TEST(PerceptionSourcesVideo, LiveGstreamerStreamsAreStampedWithCaptureTimeAndPaired) {
+  SourcesConfig c;
+  c.cam1 = gst_test_source(12, 10);
+  c.cam3 = gst_test_source(4, 10);  // cam3 stops after 4 frames: cam1's later frames have no partner
+  std::vector<std::string> log;
+  std::unique_ptr<FrameSource> src;
+  try {
+    src = open_frame_source(c, [&](const std::string& m) { log.push_back(m); }, monotonic_ns);
+  } catch (const SourceError& e) {
+    GTEST_SKIP() << "OpenCV has no usable GStreamer backend/videotestsrc here: " << e.what();
+  }
+  const std::int64_t t0 = monotonic_ns();
+  std::vector<SourceFrame> frames;
+  for (int guard = 0; !src->ended() && guard < 1000 && monotonic_ns() - t0 < 20'000'000'000; ++guard)
+    if (auto f = src->next()) frames.push_back(std::move(*f));
+  const std::int64_t t1 = monotonic_ns();
+  ASSERT_TRUE(src->ended()) << joined(log);
+  EXPECT_EQ(src->end_reason(), "the cameras stopped delivering frames");
+  EXPECT_NE(joined(log).find("stamps: capture time (CLOCK_MONOTONIC when grab() returned)"), std::string::npos) << joined(log);
+  // Both cameras grabbed back to back: their capture times are milliseconds apart, on this clock.
+  ASSERT_GE(frames.size(), 3u) << joined(log);
+  EXPECT_LE(frames.size(), 4u);
+  for (const auto& f : frames) {
+    EXPECT_GE(f.stamp1_ns, t0);
+    EXPECT_LE(f.stamp1_ns, t1);
+    EXPECT_LE(std::abs(f.stamp1_ns - f.stamp3_ns), c.pair_tolerance_ns);
+    EXPECT_EQ(f.img1.size(), cv::Size(160, 120));
+  }
+  for (std::size_t k = 1; k < frames.size(); ++k) EXPECT_GT(frames[k].stamp1_ns - frames[k - 1].stamp1_ns, 50 * kMs);  // 10 fps
+  // cam1's frames after cam3 ended are reported, not paired, not lost silently.
+  EXPECT_GE(src->counts().mismatched, 12 - 4) << joined(log);
+  EXPECT_EQ(src->counts().mismatched + static_cast<std::int64_t>(frames.size()) * 2, 12 + 4) << joined(log);
+}
+
 TEST(PerceptionSourcesVideo, V4l2DeviceDeliversStampedFrames) {
   if (!fs::exists("/dev/video0") || !fs::exists("/dev/video1"))
     GTEST_SKIP() << "no V4L2 devices /dev/video0 and /dev/video1 on this host (no camera, no v4l2loopback module): live capture untested here";
