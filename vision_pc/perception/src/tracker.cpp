@@ -85,7 +85,12 @@ const std::vector<Track>& Tracker::update(std::span<const Observation> obs, std:
     while (t.recent.size() > 1 && stamp_ns - t.recent[1].stamp_ns >= window_ns) t.recent.pop_front();
     // Decided when seen; a stopped object missed for a frame stays stopped while it coasts.
     if (t.seen_now) t.stopped = false;
-    if (window_ns > 0 && t.seen_now && stamp_ns - t.recent.front().stamp_ns >= window_ns) {
+    // Evidence of stillness needs observations across the window: a gap longer than coast_s (a track
+    // found again after a while) says nothing about what it did in between.
+    bool continuous = true;
+    for (std::size_t k = 1; k < t.recent.size(); ++k)
+      continuous = continuous && t.recent[k].stamp_ns - t.recent[k - 1].stamp_ns <= coast_ns;
+    if (window_ns > 0 && t.seen_now && continuous && stamp_ns - t.recent.front().stamp_ns >= window_ns) {
       t.stopped = std::all_of(t.recent.begin(), t.recent.end(), [&](const TrackSample& s) {
         return angle_between(s.azimuth_rad, s.elevation_rad, t.azimuth_rad, t.elevation_rad) <= config_.stop_angle_rad &&
                std::fabs(s.depth_m - t.depth_m) <= config_.stop_depth_rel * t.depth_m;

@@ -42,6 +42,15 @@ TEST(Tracker, MoverThatStopsWhileStillSeenBecomesStaticAndMovesAgain) {
   EXPECT_EQ(again.id, id);
 }
 
+TEST(Tracker, FoundAgainAfterAGapIsNotStopped) {
+  // Seen, lost for 2 s, seen again at the same place: no evidence that it stood still in between.
+  Tracker t;
+  for (int f = 0; f < 3; ++f) t.update(std::vector{at(-49.0 + 0.5 * f, -13, 1.1)}, f * kFrameNs);
+  const auto& again = only(t.update(std::vector{at(-48.0, -13, 1.1)}, 15 * kFrameNs));
+  EXPECT_TRUE(again.seen_now);
+  EXPECT_TRUE(again.moving);
+}
+
 TEST(Tracker, RadialMoverIsNotStopped) {
   // Walking straight at the head: constant direction, depth 3.0 → 1.8 m.
   Tracker t;
