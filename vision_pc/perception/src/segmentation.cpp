@@ -399,6 +399,11 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     clean_mask(mask_, config_.close_px, config_.open_px);
     ghosts = remove_ghosts(seen_gray, background, mask_);
   }
+  if (config_.ghost_edge_ratio > 0 && !stack_.empty() && cv::countNonZero(mask_) > 0) {
+    cv::Mat fused = remove_fused_ghosts(seen_gray, background, noise_sigma, mask_);
+    if (ghosts.empty()) ghosts = fused;
+    else cv::bitwise_or(ghosts, fused, ghosts);
+  }
   // Static regions leave the output but stay out of the background (they are stored as moving):
   // a mover that only paused (an oscillation's turning point) must not be learnt, and one that
   // stopped is learnt by the median's fallback in ≈ N/2 frames, silently.
@@ -479,6 +484,80 @@ cv::Mat MotionSegmenter::remove_ghosts(const cv::Mat& cur, const cv::Mat& backgr
       }
   }
   cv::dilate(out, out, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
+  return out;
+}
+
+cv::Mat MotionSegmenter::remove_fused_ghosts(const cv::Mat& cur, const cv::Mat& background, double sigma,
+                                             cv::Mat& mask) const {
+  // A ghost joined to the mover that left it (an object that starts moving; a mover the first
+  // frames' background still holds) escapes the per-region outline test: the region's outline is
+  // half object, half ghost. The ghost part has not changed since t−1 (it shows what the camera
+  // saw there already then), so the flagged pixels unchanged since t−1 are split off, and each
+  // such part whose own stretch of the region's outline is stronger in the background than in
+  // frame t is a ghost. (The unchanged interior of a slow mover is not: its outline — head, feet,
+  // the flat sides of a uniform shirt — is in frame t.)
+  const cv::Mat& prev = stack_.front().gray;
+  const auto sigma2 = static_cast<float>(sigma * sigma);
+  const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
+  const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
+  cv::Mat unchanged = cv::Mat::zeros(mask.size(), CV_8UC1);
+  for (int i = 0; i < mask.rows; ++i) {
+    const auto* m = mask.ptr<std::uint8_t>(i);
+    const float* c = cur.ptr<float>(i);
+    const float* p = prev.ptr<float>(i);
+    const float* g2 = gradient_noise_.ptr<float>(i);
+    auto* u = unchanged.ptr<std::uint8_t>(i);
+    for (int j = 0; j < mask.cols; ++j) {
+      const float d = c[j] - p[j];
+      if (m[j] && d * d <= thr2 * (sigma2 + delta2 * g2[j])) u[j] = 255;
+    }
+  }
+  cv::Mat b = background.clone(), cc = cur.clone();
+  b.setTo(0.f, b != b);
+  cc.setTo(0.f, cc != cc);
+  cv::Mat gcx, gcy, gbx, gby;
+  wrap_sobel(cc, gcx, 1, 0, true);
+  wrap_sobel(cc, gcy, 0, 1, true);
+  wrap_sobel(b, gbx, 1, 0, true);
+  wrap_sobel(b, gby, 0, 1, true);
+  cv::Mat labels;
+  const int n = cv::connectedComponents(unchanged, labels, 8, CV_32S);
+  std::vector<double> edge_cur(static_cast<std::size_t>(n), 0.0), edge_bg(edge_cur.size(), 0.0);
+  std::vector<int> area(edge_cur.size(), 0), outline(edge_cur.size(), 0);
+  const int w = mask.cols, h = mask.rows;
+  for (int i = 0; i < h; ++i) {
+    const int* l = labels.ptr<int>(i);
+    for (int j = 0; j < w; ++j) {
+      if (!l[j]) continue;
+      const auto k = static_cast<std::size_t>(l[j]);
+      ++area[k];
+      // On the region's outline: a 4-neighbour outside the mask (columns wrap).
+      const bool edge = (i > 0 && !mask.at<std::uint8_t>(i - 1, j)) || (i + 1 < h && !mask.at<std::uint8_t>(i + 1, j)) ||
+                        !mask.at<std::uint8_t>(i, j > 0 ? j - 1 : w - 1) || !mask.at<std::uint8_t>(i, j + 1 < w ? j + 1 : 0);
+      if (!edge) continue;
+      ++outline[k];
+      edge_cur[k] += std::hypot(gcx.at<float>(i, j), gcy.at<float>(i, j));
+      edge_bg[k] += std::hypot(gbx.at<float>(i, j), gby.at<float>(i, j));
+    }
+  }
+  cv::Mat out = cv::Mat::zeros(mask.size(), CV_8UC1);
+  std::vector<char> ghost(edge_cur.size(), 0);
+  bool any = false;
+  for (std::size_t k = 1; k < ghost.size(); ++k) {
+    ghost[k] = area[k] >= config_.min_area_px && outline[k] >= 8 && edge_bg[k] > config_.ghost_edge_ratio * edge_cur[k];
+    any = any || ghost[k];
+  }
+  if (!any) return out;
+  for (int i = 0; i < h; ++i) {
+    const int* l = labels.ptr<int>(i);
+    auto* m = mask.ptr<std::uint8_t>(i);
+    auto* o = out.ptr<std::uint8_t>(i);
+    for (int j = 0; j < w; ++j)
+      if (l[j] && ghost[static_cast<std::size_t>(l[j])]) {
+        m[j] = 0;
+        o[j] = 255;
+      }
+  }
   return out;
 }
 

@@ -33,7 +33,7 @@
 namespace panohead::perception {
 
 struct SegmentationConfig {
-  Motion2dConfig motion{.levels = 3, .iterations = 4, .finest_iterations = 2, .tukey_c = 4.685,
+  Motion2dConfig motion{.levels = 3, .iterations = 4, .finest_iterations = 1, .tukey_c = 4.685,
                         .min_sigma = 1.0, .wrap_x = true};
   double threshold = 4.0;         // normalised residual threshold (robust standard deviations)
   double misregistration_px = 0.5;  // δ above: alignment tolerance, panorama pixels
@@ -100,6 +100,7 @@ class MotionSegmenter {
 
  private:
   void suppress_illumination(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const;
+  cv::Mat remove_fused_ghosts(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
   cv::Mat remove_static_regions(const cv::Mat& cur, double sigma, cv::Mat& mask) const;
   void suppress_misregistration(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
   void suppress_local_illumination(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
