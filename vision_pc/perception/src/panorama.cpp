@@ -1,5 +1,6 @@
 #include "panohead/perception/panorama.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
@@ -61,6 +62,14 @@ PanoramaMap build_panorama_map(const PanoramaSpec& spec, const RayToPixel& ray_t
     }
   }
   cv::convertMaps(mapx, mapy, m.map1, m.map2, CV_16SC2);
+  for (int i = 0; i < spec.height_px; ++i)
+    for (int j = 0; j < spec.width_px; ++j)
+      if (m.block_xy.at<cv::Vec2i>(i, j)[0] >= 0) m.block_order.push_back(i * spec.width_px + j);
+  const auto key = [&](std::int32_t k) {
+    const cv::Vec2i xy = m.block_xy.at<cv::Vec2i>(k / spec.width_px, k % spec.width_px);
+    return static_cast<std::int64_t>(xy[1]) * full_size.width + xy[0];
+  };
+  std::sort(m.block_order.begin(), m.block_order.end(), [&](std::int32_t a, std::int32_t b) { return key(a) < key(b); });
   return m;
 }
 
@@ -70,21 +79,17 @@ template <int kChannels, int kLevel>
 void block_average(const cv::Mat& src, const PanoramaMap& map, cv::Mat& panorama) {
   constexpr int kBlock = 1 << kLevel, kShift = 2 * kLevel, kRound = 1 << (kShift - 1);
   panorama.create(map.spec.height_px, map.spec.width_px, CV_MAKETYPE(CV_8U, kChannels));
+  panorama.setTo(cv::Scalar::all(0));  // unseen pixels
   const std::size_t step = src.step[0];
-  for (int i = 0; i < panorama.rows; ++i) {
-    const auto* xy = map.block_xy.ptr<cv::Vec2i>(i);
-    auto* out = panorama.ptr<std::uint8_t>(i);
-    for (int j = 0; j < panorama.cols; ++j, out += kChannels) {
-      if (xy[j][0] < 0) {
-        for (int c = 0; c < kChannels; ++c) out[c] = 0;
-        continue;
-      }
-      const std::uint8_t* p = src.ptr<std::uint8_t>(xy[j][1]) + static_cast<std::size_t>(xy[j][0]) * kChannels;
-      int sum[kChannels] = {};
-      for (int r = 0; r < kBlock; ++r, p += step)
-        for (int k = 0; k < kBlock * kChannels; ++k) sum[k % kChannels] += p[k];
-      for (int c = 0; c < kChannels; ++c) out[c] = static_cast<std::uint8_t>((sum[c] + kRound) >> kShift);
-    }
+  const auto* xy = map.block_xy.ptr<cv::Vec2i>(0);
+  auto* out = panorama.ptr<std::uint8_t>(0);
+  for (const std::int32_t k : map.block_order) {
+    const std::uint8_t* p = src.ptr<std::uint8_t>(xy[k][1]) + static_cast<std::size_t>(xy[k][0]) * kChannels;
+    int sum[kChannels] = {};
+    for (int r = 0; r < kBlock; ++r, p += step)
+      for (int q = 0; q < kBlock * kChannels; ++q) sum[q % kChannels] += p[q];
+    std::uint8_t* o = out + static_cast<std::size_t>(k) * kChannels;
+    for (int c = 0; c < kChannels; ++c) o[c] = static_cast<std::uint8_t>((sum[c] + kRound) >> kShift);
   }
 }
 

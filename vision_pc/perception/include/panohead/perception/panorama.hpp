@@ -11,9 +11,11 @@
 // L = 2 reads 1.8 M) and no intermediate image is written. Other inputs (L = 0, or an image whose
 // size differs from the calibration's) take L pyrDown steps and one cv::remap.
 #include <Eigen/Core>
+#include <cstdint>
 #include <functional>
 #include <opencv2/core.hpp>
 #include <optional>
+#include <vector>
 
 namespace panohead::perception {
 
@@ -43,6 +45,9 @@ struct PanoramaMap {
   cv::Mat valid;       // CV_8UC1: 255 where the direction is seen by the mirror
   cv::Size full_size;  // the calibration's image size
   cv::Mat block_xy;    // CV_32SC2: top-left full-resolution pixel of each panorama pixel's block, (−1, −1) unseen
+  // The seen panorama pixels (row-major index) ordered by their block's position in the frame, so
+  // the unwarp reads the frame top to bottom once instead of jumping along the mirror's circles.
+  std::vector<std::int32_t> block_order;
 };
 
 PanoramaMap build_panorama_map(const PanoramaSpec& spec, const RayToPixel& ray_to_pixel, cv::Size full_size);
