@@ -38,8 +38,13 @@ segmentation:                        # perception.md: ego-motion prediction + ro
   valid_erode_px: 2                  # [0, 20] px kept away from the mirror ring's edges
   motion_levels: 3                   # [1, 6] pyramid levels of the dominant-motion fit
   motion_iterations: 4               # [1, 20] IRLS iterations per coarse level
-  motion_finest_iterations: 2        # [0, 20] IRLS iterations at full panorama resolution
+  motion_finest_iterations: 1        # [0, 20] IRLS iterations at full panorama resolution
   tukey_c: 4.685                     # [1, 20] Tukey biweight constant (robust σ units)
+  parallax_px: 2                     # [0, 8] px; a flagged 3x3 patch matching the background within ±this shift is static (0: off)
+  illumination_window_px: 16         # [0, 64] px; window of the local gain/offset/slope lighting fit, laid every half (≤ 1: off)
+  illumination_fit_sigma: 2.0        # [0.5, 10] window rms residual (robust σ units) up to which light explains a change
+  illumination_region_share: 0.6     # [0.05, 1] a flagged region light explains this share of is dropped whole
+  static_change_share: 0.05          # [0, 0.5] a region with fewer of its pixels changed since t−1 is static (0: off)
 
 matching:                            # 1-omni ↔ 3-omni region matching
   max_gap_deg: 2.0                   # [0.1, 10] deg; centroid rays must pass within this (epipolar constraint)

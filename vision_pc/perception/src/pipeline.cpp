@@ -56,6 +56,11 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
   s.motion.iterations = static_cast<int>(seg.integer("motion_iterations", 1, 20, s.motion.iterations));
   s.motion.finest_iterations = static_cast<int>(seg.integer("motion_finest_iterations", 0, 20, s.motion.finest_iterations));
   s.motion.tukey_c = seg.number("tukey_c", 1.0, 20.0, s.motion.tukey_c);
+  s.parallax_px = static_cast<int>(seg.integer("parallax_px", 0, 8, s.parallax_px));
+  s.illumination_window_px = static_cast<int>(seg.integer("illumination_window_px", 0, 64, s.illumination_window_px));
+  s.illumination_fit_sigma = seg.number("illumination_fit_sigma", 0.5, 10.0, s.illumination_fit_sigma);
+  s.illumination_region_share = seg.number("illumination_region_share", 0.05, 1.0, s.illumination_region_share);
+  s.static_change_share = seg.number("static_change_share", 0.0, 0.5, s.static_change_share);
 
   const auto m = root.section("matching");
   c.match.max_gap_rad = m.number("max_gap_deg", 0.1, 10.0, c.match.max_gap_rad / kDeg) * kDeg;

@@ -325,11 +325,11 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
         float* all_row = median_all_.data() + k * w;
         for (std::size_t j = 0; j < w; ++j) {
           const bool seen = v[j] == v[j];  // NaN = unseen
-          const bool still = seen && !moving[j];
+          const bool sample_still = seen && !moving[j];
           all_row[j] = seen ? v[j] : kInf;
-          still_row[j] = still ? v[j] : kInf;
+          still_row[j] = sample_still ? v[j] : kInf;
           median_n_all_[j] += seen;
-          median_n_still_[j] += still;
+          median_n_still_[j] += sample_still;
         }
       }
       for (const auto& [a, b] : sorting_network_) {
