@@ -63,6 +63,7 @@ stereo:
   refine_hypotheses: 41              # [5, 401], odd; uniform in inverse depth
   refine_min_zncc: 0.6               # [0, 1] weaker correlation peaks keep the centroid depth
   refine_mask_dilate_px: 1           # [0, 10] panorama px of outline added to the ROI template
+  refine_max_objects: 4              # [0, 100] only the nearest this many objects per frame are refined (time bound)
   surface_to_centre: 0.785           # [0, 2] centre = visible surface + this × half width behind (0: surface)
   direction: extent_centre           # centroid | extent_centre (centre of the object's vertical 3-D extent)
 

@@ -98,6 +98,7 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
   c.sigma_px = st.number("sigma_px", 0.01, 10.0, c.sigma_px);
   c.refine.enabled = st.boolean("refine", c.refine.enabled);
   c.surface_to_centre = st.number("surface_to_centre", 0.0, 2.0, c.surface_to_centre);
+  c.refine_max_objects = static_cast<int>(st.integer("refine_max_objects", 0, 100, c.refine_max_objects));
   c.refine.step_rad = st.number("refine_step_deg", 0.01, 2.0, c.refine.step_rad / kDeg) * kDeg;
   c.refine.max_samples = static_cast<int>(st.integer("refine_max_samples", 100, 200000, c.refine.max_samples));
   c.refine.search_rel = st.number("refine_search_rel", 0.05, 0.9, c.refine.search_rel);
@@ -245,8 +246,18 @@ void apply_remembered_heights(std::unordered_map<int, double>& heights_m, FrameR
 
 void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, const cv::Mat& bgr3,
                       const cv::Mat& mask1, const cv::Mat& mask3, const Eigen::Matrix3d& r_base_rig) const {
+  // The time of the full-res step grows with the number of objects (a segmentation that fails, e.g.
+  // MOG2 under ego-motion, gives dozens): only the `max_objects` nearest (centroid depth) are refined.
+  std::vector<char> refine_it(objects.size(), 0);
+  {
+    std::vector<std::size_t> order(objects.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return objects[a].depth_m < objects[b].depth_m; });
+    for (std::size_t k = 0; k < order.size() && k < static_cast<std::size_t>(config_.refine_max_objects); ++k)
+      refine_it[order[k]] = 1;
+  }
   auto one = [&](StereoObject& o) {
-    if (config_.refine.enabled) {
+    if (config_.refine.enabled && refine_it[static_cast<std::size_t>(&o - objects.data())]) {
       const auto r = refiner_.refine(bgr1, bgr3, mask1, o.r1, o.point_m);
       if (r.valid && r.depth_m >= config_.match.min_depth_m && r.depth_m <= config_.match.max_depth_m) {
         // From the visible surface to the object's centre, along the same 1-omni ray (round-object model).

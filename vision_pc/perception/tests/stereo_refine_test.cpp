@@ -245,3 +245,20 @@ TEST(StereoRefine, PipelineReportsTheCentreBehindTheSurfaceAndEq14OfTheCorrespon
   const Eigen::Vector3d surface = s.rig.f1() + ray * (2.0 / std::hypot(ray.x(), ray.y()));
   EXPECT_NEAR(*objs[0].depth_eq14_m, std::hypot(surface.x(), surface.y()), 0.03);
 }
+
+TEST(StereoRefine, OnlyTheNearestObjectsAreRefined) {
+  const Scene s(2.0, 60 * kDeg, false);
+  pp::PipelineConfig c;
+  c.refine = config_for_half_size();
+  c.direction = pp::PipelineConfig::Direction::kCentroid;
+  c.refine_max_objects = 1;
+  const pp::Pipeline p(s.rig, c);
+  pp::StereoObject near_start, far_start;
+  near_start.r1 = far_start.r1 = s.r1;
+  near_start.point_m = s.guess(2.2), near_start.depth_m = 2.2;
+  far_start.point_m = s.guess(2.4), far_start.depth_m = 2.4;
+  std::vector<pp::StereoObject> objs{far_start, near_start};
+  p.refine(objs, s.bgr1, s.bgr3, s.mask1, cv::Mat(), Eigen::Matrix3d::Identity());
+  EXPECT_FALSE(objs[0].refined) << "the farther one is left at its centroid depth";
+  EXPECT_TRUE(objs[1].refined);
+}

@@ -50,6 +50,7 @@ struct PipelineConfig {
   AttentionConfig attention;
   double sigma_px = 0.5;                // pixel noise for depth uncertainty (1σ)
   RefineConfig refine;                  // full-resolution ZNCC depth inside each matched ROI
+  int refine_max_objects = 4;           // only the nearest this many objects per frame (time bound)
   // The correlation measures the visible surface; an object's centre lies behind it. For a round
   // object (cylinder: the mean depth of its visible surface is π/4 of the radius in front of the
   // axis) the centre is this factor × half the region's width behind the surface (0: report the surface).
