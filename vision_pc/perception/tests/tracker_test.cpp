@@ -30,7 +30,9 @@ TEST(Tracker, MoverThatStopsWhileStillSeenBecomesStaticAndMovesAgain) {
     const auto& tr = only(t.update(std::vector{at(20.0 + (k % 2 ? 0.1 : -0.1), -30, 1.8 * (k % 2 ? 1.01 : 0.99))}, f * kFrameNs));
     EXPECT_TRUE(tr.seen_now);
     if (!tr.moving && stopped_at < 0) stopped_at = k;
-    if (stopped_at >= 0) EXPECT_FALSE(tr.moving) << "frame " << k << " after the stop";
+    if (stopped_at >= 0) {
+      EXPECT_FALSE(tr.moving) << "frame " << k << " after the stop";
+    }
   }
   // The last displacement ended at 20° (frame 5, just before k = 0): stopped once the 0.5 s window
   // (3 frames) holds no displacement, at k = 2, not before.
