@@ -58,7 +58,7 @@ void Parser::parse(int argc, const char* const* argv, int first) {
     if (it == opts_.end()) throw UsageError("unknown option '--" + name + "' (see " + program_ + " --help)");
     if (!it->second.takes_value) {
       if (inline_value) throw UsageError("option '--" + name + "' takes no value");
-      values_[name] = "1";
+      values_[name] = std::string(1, '1');  // not = "1": GCC 12 -O3 reports a false -Wrestrict on it
       continue;
     }
     if (inline_value) {
