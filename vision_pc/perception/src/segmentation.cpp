@@ -162,6 +162,16 @@ void MotionSegmenter::reset() {
 
 namespace {
 constexpr float kUnseen = std::numeric_limits<float>::quiet_NaN();
+
+// |∇I| with unseen (NaN) pixels as 0 and the 360° wrap: the outline strength of the ghost tests.
+cv::Mat edge_magnitude(const cv::Mat& img) {
+  cv::Mat z = img.clone(), gx, gy, out;
+  z.setTo(0.f, z != z);
+  wrap_sobel(z, gx, 1, 0, true);
+  wrap_sobel(z, gy, 0, 1, true);
+  cv::magnitude(gx, gy, out);
+  return out;
+}
 }  // namespace
 
 std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eigen::Matrix3d& r_base_rig, bool known_pose,
@@ -394,13 +404,19 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     if (config_.shadow_ncc > 0) suppress_illumination(seen_gray, background, mask_);
     if (config_.illumination_window_px > 1) suppress_local_illumination(seen_gray, background, sigma, mask_);
   }
-  cv::Mat ghosts;
+  cv::Mat ghosts, cur_edge, bg_edge;
   if (config_.ghost_edge_ratio > 0 && cv::countNonZero(mask_) > 0) {
     clean_mask(mask_, config_.close_px, config_.open_px);
-    ghosts = remove_ghosts(seen_gray, background, mask_);
+    cur_edge = edge_magnitude(seen_gray);
+    bg_edge = edge_magnitude(background);
+    ghosts = remove_ghosts(cur_edge, bg_edge, mask_);
   }
   if (config_.ghost_edge_ratio > 0 && !stack_.empty() && cv::countNonZero(mask_) > 0) {
-    cv::Mat fused = remove_fused_ghosts(seen_gray, background, noise_sigma, mask_);
+    if (cur_edge.empty()) {
+      cur_edge = edge_magnitude(seen_gray);
+      bg_edge = edge_magnitude(background);
+    }
+    cv::Mat fused = remove_fused_ghosts(seen_gray, noise_sigma, cur_edge, bg_edge, mask_);
     if (ghosts.empty()) ghosts = fused;
     else cv::bitwise_or(ghosts, fused, ghosts);
   }
@@ -442,18 +458,9 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   return regions;
 }
 
-cv::Mat MotionSegmenter::remove_ghosts(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const {
+cv::Mat MotionSegmenter::remove_ghosts(const cv::Mat& cur_edge, const cv::Mat& bg_edge, cv::Mat& mask) const {
   // A real mover has its outline in the current frame; a ghost (where a background object was) has
   // it in the background instead. Compare gradient magnitude along each region's boundary.
-  cv::Mat b = background.clone();
-  b.setTo(0.f, b != b);
-  cv::Mat c = cur.clone();
-  c.setTo(0.f, c != c);
-  cv::Mat gcx, gcy, gbx, gby;
-  wrap_sobel(c, gcx, 1, 0, true);
-  wrap_sobel(c, gcy, 0, 1, true);
-  wrap_sobel(b, gbx, 1, 0, true);
-  wrap_sobel(b, gby, 0, 1, true);
   cv::Mat labels;
   const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
   cv::Mat inner;
@@ -465,8 +472,8 @@ cv::Mat MotionSegmenter::remove_ghosts(const cv::Mat& cur, const cv::Mat& backgr
     for (int j = 0; j < mask.cols; ++j) {
       if (l[j] == 0 || in[j]) continue;
       // Boundary pixel: sample just outside and inside, i.e. the 3×3 max of the gradient.
-      edge_cur[static_cast<std::size_t>(l[j])] += std::hypot(gcx.at<float>(i, j), gcy.at<float>(i, j));
-      edge_bg[static_cast<std::size_t>(l[j])] += std::hypot(gbx.at<float>(i, j), gby.at<float>(i, j));
+      edge_cur[static_cast<std::size_t>(l[j])] += cur_edge.at<float>(i, j);
+      edge_bg[static_cast<std::size_t>(l[j])] += bg_edge.at<float>(i, j);
     }
   }
   std::vector<char> ghost(static_cast<std::size_t>(n), 0);
@@ -487,8 +494,8 @@ cv::Mat MotionSegmenter::remove_ghosts(const cv::Mat& cur, const cv::Mat& backgr
   return out;
 }
 
-cv::Mat MotionSegmenter::remove_fused_ghosts(const cv::Mat& cur, const cv::Mat& background, double sigma,
-                                             cv::Mat& mask) const {
+cv::Mat MotionSegmenter::remove_fused_ghosts(const cv::Mat& cur, double sigma, const cv::Mat& cur_edge,
+                                             const cv::Mat& bg_edge, cv::Mat& mask) const {
   // A ghost joined to the mover that left it (an object that starts moving; a mover the first
   // frames' background still holds) escapes the per-region outline test: the region's outline is
   // half object, half ghost. The ghost part has not changed since t−1 (it shows what the camera
@@ -512,14 +519,6 @@ cv::Mat MotionSegmenter::remove_fused_ghosts(const cv::Mat& cur, const cv::Mat& 
       if (m[j] && d * d <= thr2 * (sigma2 + delta2 * g2[j])) u[j] = 255;
     }
   }
-  cv::Mat b = background.clone(), cc = cur.clone();
-  b.setTo(0.f, b != b);
-  cc.setTo(0.f, cc != cc);
-  cv::Mat gcx, gcy, gbx, gby;
-  wrap_sobel(cc, gcx, 1, 0, true);
-  wrap_sobel(cc, gcy, 0, 1, true);
-  wrap_sobel(b, gbx, 1, 0, true);
-  wrap_sobel(b, gby, 0, 1, true);
   cv::Mat labels;
   const int n = cv::connectedComponents(unchanged, labels, 8, CV_32S);
   std::vector<double> edge_cur(static_cast<std::size_t>(n), 0.0), edge_bg(edge_cur.size(), 0.0);
@@ -536,8 +535,8 @@ cv::Mat MotionSegmenter::remove_fused_ghosts(const cv::Mat& cur, const cv::Mat& 
                         !mask.at<std::uint8_t>(i, j > 0 ? j - 1 : w - 1) || !mask.at<std::uint8_t>(i, j + 1 < w ? j + 1 : 0);
       if (!edge) continue;
       ++outline[k];
-      edge_cur[k] += std::hypot(gcx.at<float>(i, j), gcy.at<float>(i, j));
-      edge_bg[k] += std::hypot(gbx.at<float>(i, j), gby.at<float>(i, j));
+      edge_cur[k] += cur_edge.at<float>(i, j);
+      edge_bg[k] += bg_edge.at<float>(i, j);
     }
   }
   cv::Mat out = cv::Mat::zeros(mask.size(), CV_8UC1);

@@ -100,11 +100,12 @@ class MotionSegmenter {
 
  private:
   void suppress_illumination(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const;
-  cv::Mat remove_fused_ghosts(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
+  cv::Mat remove_fused_ghosts(const cv::Mat& cur, double sigma, const cv::Mat& cur_edge, const cv::Mat& bg_edge,
+                              cv::Mat& mask) const;
   cv::Mat remove_static_regions(const cv::Mat& cur, double sigma, cv::Mat& mask) const;
   void suppress_misregistration(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
   void suppress_local_illumination(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
-  cv::Mat remove_ghosts(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const;
+  cv::Mat remove_ghosts(const cv::Mat& cur_edge, const cv::Mat& bg_edge, cv::Mat& mask) const;
 
   PanoramaSpec spec_;
   cv::Mat valid_;
