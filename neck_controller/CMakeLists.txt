@@ -46,7 +46,7 @@ add_executable(neck_controller app/src/main.cpp)
 target_link_libraries(neck_controller PRIVATE panohead_neck_dds panohead_config)
 panohead_warnings(neck_controller)
 
-panohead_add_gtest(neck_app_test SOURCES tests/app_test.cpp LIBS panohead_neck_app panohead_config panohead_sim_nodes)
+panohead_add_gtest(neck_app_test SOURCES tests/app_test.cpp LIBS panohead_neck_app panohead_neck_dds panohead_neck_sim_drives panohead_config panohead_sim_nodes)
 if(TARGET neck_app_test)
   target_compile_definitions(neck_app_test PRIVATE PANOHEAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()

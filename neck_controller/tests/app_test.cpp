@@ -1,6 +1,6 @@
-// Config loader (shipped default, errors naming key and line), the SPSC/seqlock hand-off, and the
-// CAN backend against sim_motor's CAN nodes on an in-process bus in lockstep (the real protocol,
-// E2E included, without vcan).
+// Config loader (shipped default, errors naming key and line), the SPSC/seqlock hand-off, the DDS
+// handler's INTERNAL answer for a loop that does not answer, and the CAN backend against
+// sim_motor's CAN nodes on an in-process bus in lockstep (the real protocol, E2E included, without vcan).
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -10,6 +10,9 @@
 #include "panohead/config.hpp"
 #include "panohead/neck/app_config.hpp"
 #include "panohead/neck/can_drives.hpp"
+#include "panohead/neck/control_loop.hpp"
+#include "panohead/neck/dds_handler.hpp"
+#include "panohead/neck/sim_drives.hpp"
 #include "panohead/neck/handoff.hpp"
 #include "panohead/sim/neck_nodes.hpp"
 
@@ -116,6 +119,46 @@ TEST(Handoff, SeqLockNeverShowsATornValue) {
 
 // Controller + CanDrives on one side of an in-process bus, sim_motor's NeckNodes on the other:
 // the whole lockstep exchange (DRIVE_CMD, SYNC, DRIVE_FB, DRIVE_STATUS, DRIVE_CONFIG) in process.
+// A stalled control loop (not running: it cannot take requests) makes the handler answer INTERNAL
+// after its reply timeout, and the protocol's promise holds: nothing was applied, not even when
+// the loop resumes with the request still in its queue. A running loop then answers normally.
+TEST(DdsHandler, StalledLoopAnswersInternalAndAppliesNothingWhenItResumes) {
+  ControllerConfig cfg = ControllerConfig::defaults();
+  cfg.homing.pitch_roll = PitchRollHoming::parked;
+  Controller ctl(cfg);
+  SimDrives drives(sim::PlantParams::defaults());
+  AppConfig app;
+  app.lockstep = true;  // cycles as fast as the in-process plant answers
+  ControlLoop loop(ctl, drives, nullptr, app);
+  NeckDdsHandler handler(loop, cfg, 50);
+  std::atomic<bool> stop{false};
+  loop.run(stop, 5);  // feedback seen: ENABLE's preconditions hold
+
+  Command enable;
+  enable.kind = Command::Kind::enable;
+  const CommandReply r = handler.submit(enable);
+  EXPECT_EQ(r.code, Result::internal);
+  EXPECT_NE(std::string(r.message.data()).find("did not answer within 50 ms; not applied"), std::string::npos) << r.message.data();
+  const double k_roll = ctl.config().gaze.k_roll;
+  const dds::Parameter p{"k_roll", k_roll + 0.1, 0.0, 0.0};
+  const dds::Result pr = handler.set_parameters(std::span<const dds::Parameter>(&p, 1));
+  EXPECT_EQ(pr.code, dds::ResultCode::internal);
+  EXPECT_NE(pr.message.find("not applied"), std::string::npos) << pr.message;
+
+  loop.run(stop, 20);  // resumes with both messages still queued: dropped, not applied
+  EXPECT_EQ(ctl.mode(), Mode::disabled);
+  EXPECT_EQ(ctl.config().gaze.k_roll, k_roll);
+
+  std::thread rt([&] { loop.run(stop); });
+  const CommandReply ok = handler.submit(enable);
+  EXPECT_EQ(ok.code, Result::ok) << ok.message.data();
+  EXPECT_EQ(ok.mode, Mode::ready);
+  EXPECT_EQ(handler.set_parameters(std::span<const dds::Parameter>(&p, 1)).code, dds::ResultCode::ok);
+  stop = true;
+  rt.join();  // (a stopping loop switches the outputs off itself)
+  EXPECT_EQ(ctl.config().gaze.k_roll, k_roll + 0.1);
+}
+
 TEST(CanDrives, LockstepAgainstSimMotorNodesHomesAndTracks) {
   auto hub = can::Hub::create();
   auto ctrl_bus = hub->connect("ctrl");

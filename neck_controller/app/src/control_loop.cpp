@@ -67,6 +67,7 @@ void ControlLoop::one_cycle(std::int64_t now_ns, int timeout_us) {
   if (estop_ && estop_->active()) in_.estop = true;
   ConfigMsg cfg;
   while (configs.pop(cfg)) {
+    if (!claim(cfg.token)) continue;  // the server gave up on it: not applied
     ctl_.apply_config(cfg.config);
     ReplyMsg rep;
     rep.token = cfg.token;
@@ -76,6 +77,7 @@ void ControlLoop::one_cycle(std::int64_t now_ns, int timeout_us) {
   }
   RequestMsg req;
   while (requests.pop(req)) {
+    if (req.token != 0 && !claim(req.token)) continue;  // the server gave up on it: not applied
     ReplyMsg rep;
     rep.token = req.token;
     rep.cycle = cycle_;

@@ -117,13 +117,17 @@ CommandReply NeckDdsHandler::submit(const Command& c) {
   CommandReply fail;
   fail.code = Result::internal;
   const std::uint64_t token = next_token_++;
+  loop_.awaited.store(token);
   if (!loop_.requests.push({token, c})) {
+    loop_.claim(token);
     std::snprintf(fail.message.data(), fail.message.size(), "control loop request queue full");
     return fail;
   }
   ReplyMsg rep;
-  if (!wait_reply(token, rep)) {
-    std::snprintf(fail.message.data(), fail.message.size(), "control loop did not answer within %d ms", reply_timeout_ms_);
+  if (!wait_reply(token, rep) && (loop_.claim(token) || !wait_reply(token, rep))) {
+    // Cancelled before the loop took it: nothing was applied. (Had the loop claimed it first, its
+    // reply follows in the same cycle: waited for above.)
+    std::snprintf(fail.message.data(), fail.message.size(), "control loop did not answer within %d ms; not applied", reply_timeout_ms_);
     return fail;
   }
   wait_snapshot_after(rep.cycle);
@@ -136,7 +140,7 @@ void NeckDdsHandler::push_unanswered(const Command& c) {
   std::lock_guard lock(mu_);
   ReplyMsg ignore;
   drain(0, ignore);
-  if (!loop_.requests.push({next_token_++, c})) ++dropped_stream_;
+  if (!loop_.requests.push({0, c})) ++dropped_stream_;
 }
 
 dds::Limits NeckDdsHandler::limits() const {
@@ -229,9 +233,15 @@ dds::Result NeckDdsHandler::set_parameters(std::span<const dds::Parameter> value
   ReplyMsg ignore;
   drain(0, ignore);
   const std::uint64_t token = next_token_++;
-  if (!loop_.configs.push({token, next})) return {dds::ResultCode::internal, "control loop config queue full"};
+  loop_.awaited.store(token);
+  if (!loop_.configs.push({token, next})) {
+    loop_.claim(token);
+    return {dds::ResultCode::internal, "control loop config queue full"};
+  }
   ReplyMsg rep;
-  if (!wait_reply(token, rep)) return {dds::ResultCode::internal, "control loop did not apply the parameters within " + std::to_string(reply_timeout_ms_) + " ms"};
+  if (!wait_reply(token, rep) && (loop_.claim(token) || !wait_reply(token, rep)))
+    return {dds::ResultCode::internal,
+            "control loop did not apply the parameters within " + std::to_string(reply_timeout_ms_) + " ms; not applied"};
   cfg_ = next;
   wait_snapshot_after(rep.cycle);
   return dds::Result::ok("applied");

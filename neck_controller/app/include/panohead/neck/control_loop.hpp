@@ -19,7 +19,7 @@ namespace panohead::neck {
 class GpioEstop;
 
 struct RequestMsg {
-  std::uint64_t token = 0;  // the server's correlation handle
+  std::uint64_t token = 0;  // the server's correlation handle; 0: nobody waits (stream samples)
   Command cmd{};
 };
 struct ReplyMsg {
@@ -55,6 +55,13 @@ class ControlLoop {
   SpscQueue<ReplyMsg, 64> replies;
   SpscQueue<ConfigMsg, 2> configs;
   SeqLock<LoopSnapshot> snapshot;
+
+  // The token of the request or config the server is waiting for (0: none). Whoever swaps it to
+  // 0 first decides: the loop applies a waited-for message only after claiming it here, and a
+  // server that gave up waiting cancels it the same way — so a request answered INTERNAL ("did
+  // not answer") is never applied later by a loop that resumes. One CAS: lock-free, RT-safe.
+  std::atomic<std::uint64_t> awaited{0};
+  bool claim(std::uint64_t token) { return awaited.compare_exchange_strong(token, 0); }
 
  private:
   void one_cycle(std::int64_t now_ns, int timeout_us);
