@@ -381,8 +381,14 @@ FrameResult Pipeline::process(const cv::Mat& bgr1, const cv::Mat& bgr3, std::int
   t0 = std::chrono::steady_clock::now();
   std::vector<Observation> obs;
   obs.reserve(res.detections.size());
-  for (const auto& d : res.detections)
-    obs.push_back({d.azimuth_rad, d.elevation_rad, d.depth_m, d.sigma_depth_m, d.motion_score});
+  // World-fixed (neck base) position for the tracker's stop rule: p_B = R_BH·(R_HR·p_rig + t_HR).
+  const Eigen::Matrix3d r_bh = joints ? head_rotation(*joints) : Eigen::Matrix3d::Identity();
+  for (const auto& d : res.detections) {
+    const Eigen::Vector3d p_b = r_br * d.point_m + r_bh * rig_.mounting.translation_m;
+    const double range_b = std::hypot(p_b.x(), p_b.y());
+    obs.push_back({d.azimuth_rad, d.elevation_rad, d.depth_m, d.sigma_depth_m, d.motion_score,
+                   std::atan2(p_b.y(), p_b.x()), std::atan2(p_b.z(), range_b), range_b});
+  }
   res.tracks = tracker_.update(obs, stamp_ns);
   if (config_.direction == PipelineConfig::Direction::kExtentCentre)
     apply_remembered_heights(heights_m_, res, r_br, rig_.f2());

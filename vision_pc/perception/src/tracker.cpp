@@ -6,6 +6,11 @@
 
 namespace panohead::perception {
 namespace {
+TrackSample stop_sample(const Observation& o, std::int64_t stamp_ns) {
+  if (std::isnan(o.world_azimuth_rad) || std::isnan(o.world_elevation_rad) || std::isnan(o.world_range_m))
+    return {stamp_ns, o.azimuth_rad, o.elevation_rad, o.depth_m};
+  return {stamp_ns, o.world_azimuth_rad, o.world_elevation_rad, o.world_range_m};
+}
 double angle_between(double a1, double e1, double a2, double e2) {
   // Great-circle angle (haversine: accurate for small angles).
   const double da = std::remainder(a2 - a1, 2 * std::numbers::pi), de = e2 - e1;
@@ -59,7 +64,7 @@ const std::vector<Track>& Tracker::update(std::span<const Observation> obs, std:
     tr.hits += 1;
     tr.seen_now = true;
     tr.observation = static_cast<int>(p.obs);
-    tr.recent.push_back({stamp_ns, o.azimuth_rad, o.elevation_rad, o.depth_m});
+    tr.recent.push_back(stop_sample(o, stamp_ns));
   }
   for (std::size_t o = 0; o < obs.size(); ++o) {
     if (obs_used[o]) continue;
@@ -73,7 +78,7 @@ const std::vector<Track>& Tracker::update(std::span<const Observation> obs, std:
     tr.hits = 1;
     tr.seen_now = true;
     tr.observation = static_cast<int>(o);
-    tr.recent.push_back({stamp_ns, tr.azimuth_rad, tr.elevation_rad, tr.depth_m});
+    tr.recent.push_back(stop_sample(obs[o], stamp_ns));
     tracks_.push_back(tr);
   }
   const auto keep_ns = static_cast<std::int64_t>(config_.static_keep_s * 1e9);
@@ -91,9 +96,10 @@ const std::vector<Track>& Tracker::update(std::span<const Observation> obs, std:
     for (std::size_t k = 1; k < t.recent.size(); ++k)
       continuous = continuous && t.recent[k].stamp_ns - t.recent[k - 1].stamp_ns <= coast_ns;
     if (window_ns > 0 && t.seen_now && continuous && stamp_ns - t.recent.front().stamp_ns >= window_ns) {
+      const TrackSample& now = t.recent.back();
       t.stopped = std::all_of(t.recent.begin(), t.recent.end(), [&](const TrackSample& s) {
-        return angle_between(s.azimuth_rad, s.elevation_rad, t.azimuth_rad, t.elevation_rad) <= config_.stop_angle_rad &&
-               std::fabs(s.depth_m - t.depth_m) <= config_.stop_depth_rel * t.depth_m;
+        return angle_between(s.azimuth_rad, s.elevation_rad, now.azimuth_rad, now.elevation_rad) <= config_.stop_angle_rad &&
+               std::fabs(s.depth_m - now.depth_m) <= config_.stop_depth_rel * now.depth_m;
       });
     }
     t.moving = stamp_ns - t.last_seen_ns <= coast_ns && !t.stopped;

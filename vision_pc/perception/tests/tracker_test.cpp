@@ -44,6 +44,25 @@ TEST(Tracker, MoverThatStopsWhileStillSeenBecomesStaticAndMovesAgain) {
   EXPECT_EQ(again.id, id);
 }
 
+TEST(Tracker, StopRuleUsesTheWorldFixedDirectionWhileTheHeadTurns) {
+  // The head turns 3°/frame toward a ball lying still: its rig azimuth changes, its base azimuth not.
+  Tracker t;
+  bool stopped = false;
+  for (int f = 0; f < 6; ++f) {
+    Observation o = at(30.0 - 3.0 * f, -35, 1.7);
+    o.world_azimuth_rad = 40.0 * kDeg, o.world_elevation_rad = -33.0 * kDeg, o.world_range_m = 1.75;
+    stopped = !only(t.update(std::vector{o}, f * kFrameNs)).moving;
+  }
+  EXPECT_TRUE(stopped);
+  // The converse: still in the rig (the head follows it) but moving in the world: a mover.
+  Tracker u;
+  for (int f = 0; f < 6; ++f) {
+    Observation o = at(0.0, -20, 2.0);
+    o.world_azimuth_rad = (10.0 + 3.0 * f) * kDeg, o.world_elevation_rad = -20.0 * kDeg, o.world_range_m = 2.1;
+    EXPECT_TRUE(only(u.update(std::vector{o}, f * kFrameNs)).moving) << f;
+  }
+}
+
 TEST(Tracker, FoundAgainAfterAGapIsNotStopped) {
   // Seen, lost for 2 s, seen again at the same place: no evidence that it stood still in between.
   Tracker t;

@@ -4,10 +4,11 @@
 // A track stops being a mover when it is missed for longer than coast_s, or when it is still seen
 // (segmentation keeps flagging an object that stopped until its background adapts) but has not
 // moved over the last stop_window_s: every observation in that window within stop_angle of the
-// current direction and stop_depth_rel of the current depth.
+// current direction and stop_depth_rel of the current depth, in a world-fixed frame (base) when given.
 // Angles and depth are those of docs/frames.md (seen from F2, rig frame).
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -16,9 +17,14 @@ namespace panohead::perception {
 struct Observation {
   double azimuth_rad = 0.0, elevation_rad = 0.0, depth_m = 0.0, sigma_depth_m = 0.0;
   double motion_score = 0.0;  // segmentation's normalised residual (dimensionless)
+  // The same point in a frame fixed to the world (the neck base, when the head pose is known), for
+  // the stop rule: rig angles change when the head turns toward a stopped object. NaN: use the above.
+  double world_azimuth_rad = std::numeric_limits<double>::quiet_NaN();
+  double world_elevation_rad = std::numeric_limits<double>::quiet_NaN();
+  double world_range_m = std::numeric_limits<double>::quiet_NaN();
 };
 
-struct TrackSample {
+struct TrackSample {  // world-fixed direction and range (or rig, when unknown) of one observation
   std::int64_t stamp_ns = 0;
   double azimuth_rad = 0.0, elevation_rad = 0.0, depth_m = 0.0;
 };
