@@ -4,8 +4,9 @@ real time, on this host — no CAN needed):
 
     .venv/bin/python -m pytest neck_controller/tests/test_adversarial.py
 
-Streams mix in-range, out-of-range, huge, NaN and infinite joint and gaze targets, gaze-stream
-bursts, STOP, parameter sets (in and out of range), and a second client fighting for control.
+Streams (adversarial_streams.py, shared with test_adversarial_vcan.py) mix in-range, out-of-range,
+huge, NaN and infinite joint and gaze targets, gaze-stream bursts, STOP, parameter sets (in and out
+of range), and a second client fighting for control.
 Properties: every request is answered with the code its validity demands (NaN/Inf/out-of-range →
 REJECTED_RANGE, a non-owner's motion → BUSY), the controller never faults and never crashes, and
 the measured joints (JointState at 100 Hz, sampled after every command and while settling) never
@@ -23,36 +24,10 @@ from hypothesis import strategies as st
 
 from hil import testing
 from hil.client import testing as ct
-from hil.client.client import REQUEST_KINDS, Client, gaze_target, joint_target, mode_name
+from hil.client.client import REQUEST_KINDS, Client, mode_name
 
+from adversarial_streams import SOFT, TOL, command, send_and_check
 from neck_process import NeckProcess
-
-RANGE = (math.radians(90), math.radians(40), math.radians(30))
-SOFT = tuple(r - math.radians(2) for r in RANGE)
-TOL = math.radians(0.3)  # servo tracking past a clamped target (trajectory never crosses the soft limit)
-
-weird = st.sampled_from([math.nan, math.inf, -math.inf, 1e308, -1e308, 1e9])
-any_float = st.one_of(st.floats(-4.0, 4.0), weird)
-
-
-def joint_value(j):
-    return st.one_of(st.floats(-RANGE[j], RANGE[j]), st.floats(-3 * RANGE[j], 3 * RANGE[j]), weird)
-
-
-command = st.one_of(
-    st.tuples(st.just("joint"), st.tuples(joint_value(0), joint_value(1), joint_value(2)),
-              st.one_of(st.just(0.0), st.floats(-1, 12), weird)),
-    st.tuples(st.just("gaze"), st.tuples(any_float, any_float, st.one_of(st.floats(0, 1), any_float))),
-    st.tuples(st.just("burst"), st.floats(-math.pi, math.pi), st.floats(-1.5, 1.5), st.integers(1, 40)),
-    st.tuples(st.just("stop")),
-    st.tuples(st.just("param"), st.sampled_from(["k_roll", "disparity_far_rad", "disparity_near_rad", "gaze_deadline_s"]), any_float),
-    st.tuples(st.just("intruder"), st.sampled_from(["take_control", "joint_target", "gaze_target", "stop", "release_control"])),
-)
-
-
-def in_range(v, lo, hi):
-    return math.isfinite(v) and lo <= v <= hi
-
 
 @pytest.fixture(scope="module")
 def neck(tmp_path_factory):
@@ -103,37 +78,7 @@ def test_adversarial_streams_never_pass_soft_limits(neck, cmds):
     proc, owner, intruder = neck
     answered = 0
     for c in cmds:
-        kind = c[0]
-        if kind == "joint":
-            pos, vmax = c[1], c[2]
-            rep = owner.request(REQUEST_KINDS["joint_target"], timeout_s=5,
-                                joint=joint_target(position_rad=pos, max_velocity_rad_s=vmax))
-            valid = all(in_range(pos[j], -RANGE[j] - 1e-12, RANGE[j] + 1e-12) for j in range(3)) and in_range(vmax, 0, 10)
-            assert rep.code.name == ("OK" if valid else "REJECTED_RANGE"), (c, rep.code.name, rep.message)
-        elif kind == "gaze":
-            az, el, disp = c[1]
-            rep = owner.request(REQUEST_KINDS["gaze_target"], timeout_s=5,
-                                gaze=gaze_target(azimuth_rad=az, elevation_rad=el, disparity_rad=disp))
-            valid = in_range(az, -math.pi, math.pi) and in_range(el, -math.pi / 2, math.pi / 2) and in_range(disp, 0, math.pi)
-            assert rep.code.name == ("OK" if valid else "REJECTED_RANGE"), (c, rep.code.name, rep.message)
-        elif kind == "burst":
-            for k in range(c[3]):
-                owner.stream_gaze(gaze_target(azimuth_rad=c[1], elevation_rad=c[2] * (k % 2)))
-            rep = None
-        elif kind == "stop":
-            rep = owner.request(REQUEST_KINDS["stop"], timeout_s=5)
-            assert rep.code.name == "OK"
-        elif kind == "param":
-            rep = owner.request(REQUEST_KINDS["set_parameters"], timeout_s=5, parameters=[(c[1], c[2])])
-            assert rep.code.name in ("OK", "REJECTED_RANGE"), (c, rep.code.name, rep.message)
-            if not math.isfinite(c[2]):
-                assert rep.code.name == "REJECTED_RANGE"
-        else:
-            rep = intruder.request(REQUEST_KINDS[c[1]], timeout_s=5,
-                                   joint=joint_target(position_rad=(0.5, 0.3, 0.2)), gaze=gaze_target(azimuth_rad=-0.5))
-            expect = {"take_control": "BUSY", "joint_target": "BUSY", "gaze_target": "BUSY", "stop": "OK",
-                      "release_control": "REJECTED_STATE"}[c[1]]
-            assert rep.code.name == expect, (c, rep.code.name, rep.message)
+        rep = send_and_check(owner, intruder, c)
         answered += rep is not None
         check_joints(owner)
         assert proc.alive(), proc.output

@@ -23,7 +23,6 @@ resting on its stop — is reproduced step-exactly with the bench's brake releas
 from __future__ import annotations
 
 import math
-import os
 import select
 import subprocess
 import time
@@ -33,114 +32,18 @@ import pytest
 import yaml
 
 from hil import testing
-from hil.client import testing as ct
 from hil.client.client import REQUEST_KINDS, Client, gaze_target, joint_target, mode_name
 from hil.protocol import can as pc
-from hil.protocol import dds as hil_dds
-from hil.testbench.process import SimMotor
 
-from neck_process import NeckProcess
+from hil_rig import CONFIG, WALL_LIMIT_S, Rig
 
 pytestmark = pytest.mark.vcan
 
-CONFIG = testing.REPO / "config" / "neck_controller.yaml"
-SIM_CONFIG = testing.REPO / "config" / "sim_motor.yaml"
-# Holding brake per pitch/roll motor: 50 mN·m at the shaft = 6.9 N·m at the 138:1 gear output,
-# against at most ~0.8 N·m of gravity on pitch (1.5 kg, centre of mass 2 cm forward, 5 cm up).
-BRAKE_MNM = 50.0
 JOINTS = ("yaw", "pitch", "roll")
 CPR = 2000
 RATIO = (60.0, 138.0, 138.0)
 COUNTS_PER_RAD = [CPR * n / (2 * math.pi) for n in RATIO]  # joint rad -> motor counts (pitch/roll via the differential: per motor)
 FB_IDS = [pc.DRIVE_FB_BASE + n for n in (1, 2, 3)]
-WALL_LIMIT_S = 300.0  # a step-budgeted loop fails instead of hanging if the lockstep stops
-
-
-def _config(tmp_path) -> str:
-    cfg = yaml.safe_load(CONFIG.read_text())
-    cfg["control"]["clock"] = "lockstep"
-    cfg["homing"]["speed_deg_s"] = 57.0
-    cfg["homing"]["yaw_search_deg"] = 20.0  # the index (DRIVE_STATUS every 100 steps) needs more travel at 57 deg/s
-    path = tmp_path / "neck_controller.yaml"
-    path.write_text(yaml.safe_dump(cfg))
-    return str(path)
-
-
-def _sim_config(tmp_path) -> str:
-    cfg = yaml.safe_load(SIM_CONFIG.read_text())
-    cfg["pitch_roll_motor"]["brake_holding_mnm"] = BRAKE_MNM
-    path = tmp_path / "sim_motor.yaml"
-    path.write_text(yaml.safe_dump(cfg))
-    return str(path)
-
-
-def _lockstep_qos(tmp_path) -> str:
-    """qos.xml with wall-clock watchdogs stretched (liveliness 1 s -> 120 s, gaze deadline 0.5 s ->
-    60 s): in lockstep on an emulated VM 1 s of wall time is ~30 simulated steps, so the wall-clock
-    DDS watchdogs would fire on a healthy client. They are tested in real time on the host
-    (hil/scripts/conformance/ownership.yaml); the step-based gaze watchdog stays as configured."""
-    text = (testing.REPO / "protocol" / "dds" / "qos.xml").read_text()
-    text = text.replace("<lease_duration><sec>1</sec>", "<lease_duration><sec>120</sec>")
-    text = text.replace("<period><sec>0</sec><nanosec>500000000</nanosec></period>", "<period><sec>60</sec><nanosec>0</nanosec></period>")
-    path = tmp_path / "qos_lockstep.xml"
-    path.write_text(text)
-    return str(path)
-
-
-class Rig:
-    def __init__(self, tmp_path):
-        self.domain = ct.random_domain()
-        qos = _lockstep_qos(tmp_path)
-        self.env = ct.dds_env(PANOHEAD_QOS_FILE=qos)
-        self._saved_env = {k: os.environ.get(k) for k in ("CYCLONEDDS_URI", "PANOHEAD_QOS_FILE")}
-        os.environ["CYCLONEDDS_URI"] = self.env["CYCLONEDDS_URI"]
-        os.environ["PANOHEAD_QOS_FILE"] = qos
-        hil_dds._profiles = None  # hil.protocol.dds caches the default file's profiles
-        self.sim = SimMotor(clock="lockstep", can="vcan0", config=_sim_config(tmp_path)).start()
-        self.tb = self.sim.bench()
-        self.neck = NeckProcess(["--config", _config(tmp_path), "--backend", "can", "--can", "vcan0",
-                                 "--dds-domain", self.domain, "--status-every", "0"], self.env)
-        self.client = Client(domain_id=self.domain)
-        assert self.client.wait_for_server(30.0), "neck_controller's DDS server not seen"
-        self.db = pc.load_db()
-
-    def close(self):
-        self.client.close()
-        rc = self.neck.stop()
-        self.sim.stop()
-        for k, v in self._saved_env.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-        hil_dds._profiles = None
-        assert rc == 0, f"neck_controller exit {rc}:\n{self.neck.output}"
-
-    def request(self, name, expect="OK", timeout_s=10.0, **kw):
-        rep = self.client.request(REQUEST_KINDS[name], timeout_s=timeout_s, **kw)
-        assert rep.code.name == expect, f"{name}: {rep.code.name} {rep.message!r}"
-        return rep
-
-    def status(self, timeout_s=60.0, **want):
-        def ok(c):
-            s = c.status
-            if s is None:
-                return None
-            if "mode" in want and mode_name(s.mode) != want["mode"]:
-                return None
-            if "homed" in want and bool(s.homed) != want["homed"]:
-                return None
-            return s
-        s = self.client.wait_until(ok, timeout_s)
-        assert s is not None, f"status {want} not reached in {timeout_s} s; last {self.client.status}"
-        return s
-
-    def joint_state(self):
-        self.client.wait_until(lambda c: False, 0.05)
-        return self.client.joint_state
-
-    def sim_step(self):
-        return self.tb.truth().step
 
 
 @pytest.fixture(scope="module")
@@ -160,9 +63,12 @@ def require_vcan0_module():
 class Wire:
     """candump -L of vcan0 while a block runs; steps() splits it at the SYNC frames."""
 
-    def __init__(self, db):
-        self.db = db
-        self.proc = subprocess.Popen(["candump", "-L", "vcan0"], stdout=subprocess.PIPE, text=True)
+    def __init__(self, rig):
+        self.db = rig.db
+        self.step0 = rig.sim_step()  # SYNC carries the step modulo 2^16: unwrapped near this one
+        # Line-buffered: into a pipe candump's stdio buffers ~4 KB, which SIGTERM could cut off the
+        # tail of the log (the frames of the last steps, where a fault's trigger usually is).
+        self.proc = subprocess.Popen(["stdbuf", "-oL", "candump", "-L", "vcan0"], stdout=subprocess.PIPE, text=True)
         # Listening once it prints its first frame (the lockstep bus is never quiet): a fixed
         # sleep was not always enough for candump to start in the emulated VM.
         ready, _, _ = select.select([self.proc.stdout], [], [], 60.0)
@@ -186,12 +92,13 @@ class Wire:
         frames (every drive frame after SYNC(step), before the next SYNC: (id, data))}].
         The controller computes the DRIVE_CMD before SYNC(step + 1) from the frames of step, so
         a reaction to a frame of step T shows first in the record of step T + 1."""
-        out, cmd, cur, estops = [], None, None, 0
+        out, cmd, cur, estops, step = [], None, None, 0, self.step0
         for fid, data in self.frames:
             if fid == pc.DRIVE_CMD_ID:
                 cmd = pc.decode(self.db, fid, data, check_crc=False)
             elif fid == pc.SYNC_ID:
-                cur = {"step": data[0] | data[1] << 8, "fb": set(), "estop_before": estops, "frames": [],
+                step += ((data[0] | data[1] << 8) - step + 32768) % 65536 - 32768
+                cur = {"step": step, "fb": set(), "estop_before": estops, "frames": [],
                        "enable": None if cmd is None else (cmd["enable_yaw"], cmd["enable_a"], cmd["enable_b"])}
                 out.append(cur)
             elif fid == pc.ESTOP_ID:
@@ -362,6 +269,9 @@ def _back_to_zero(rig, budget_steps=1500):
         t = rig.tb.truth()
         js = rig.joint_state()
         if t.step - s0 > 200 and all(abs(j.position_rad) < 2e-4 for j in js.joints):
+            s = rig.client.status
+            # A FAULT would also leave the braked head at zero: that is no return to zero.
+            assert s is not None and mode_name(s.mode) in ("READY", "TRACKING"), (mode_name(s.mode), [f.text for f in s.faults])
             return
         assert t.step - s0 < budget_steps, f"not back at zero: {[j.position_rad for j in js.joints]}"
 
@@ -431,7 +341,7 @@ def test_estop_can_frame_stops_next_cycle(rig):
     rig.request("joint_target", joint=joint_target(position_rad=[0.5, 0, 0]))
     bus_counter = 0
     bus = can.Bus(interface="socketcan", channel="vcan0")
-    wire = Wire(rig.db)
+    wire = Wire(rig)
     try:
         bus.send(can.Message(arbitration_id=pc.ESTOP_ID, is_extended_id=False,
                              data=pc.encode(rig.db, "ESTOP", {"active": 1, "source": 2}, counter=bus_counter)))
@@ -453,7 +363,7 @@ def test_estop_can_frame_stops_next_cycle(rig):
 
 
 def test_estop_modbus_line(rig):
-    wire = Wire(rig.db)
+    wire = Wire(rig)
     try:
         rig.tb.inject(estop_line=True)
         st = rig.status(mode="ESTOP")
@@ -576,8 +486,58 @@ def test_owner_liveliness_lost_decelerates_to_hold(rig):
     _back_to_zero(rig)
 
 
+@pytest.mark.parametrize("freq_hz,amp_rad", [(0.5, 0.3), (1.0, 0.2)])
+def test_gaze_sine_tracking_in_lockstep(rig, freq_hz, amp_rad):
+    """Sine tracking in simulated time: the owner streams gaze samples every 20 steps (50 Hz of
+    simulated time, as the host test streams in real time), each the sine (yaw amp, pitch amp/2)
+    at the step read over Modbus just before sending; the error is the TRUE joint angle (Modbus,
+    gears' play included) minus the sine at the truth's step, after a 1000-step start transient.
+    Reports rms, max and the lag that best aligns truth and sine. The lag is bounded at 150 ms: the
+    trajectory's triple pole (3/omega = 75 ms) and the 20-step staircase as on the host (implied
+    lag ~84 ms there), plus, in lockstep, the samples' DDS delivery: wall latency x step rate
+    (~10-25 steps in the emulated VM). Once the lag is taken out, the head follows the sine's shape
+    (residual rms under 1 deg, gears' play included)."""
+    w = 2 * math.pi * freq_hz / 1000.0  # rad per step
+    s0 = rig.sim_step()
+    next_sample, samples = s0, {}
+    wall_deadline = time.monotonic() + WALL_LIMIT_S
+    while True:
+        assert time.monotonic() < wall_deadline, f"lockstep stalled at step {rig.sim_step()}"
+        t = rig.tb.truth()
+        k = t.step - s0
+        if k > 4000:
+            break
+        if t.step >= next_sample:
+            rig.client.stream_gaze(gaze_target(azimuth_rad=amp_rad * math.sin(w * k), elevation_rad=0.5 * amp_rad * math.sin(w * k)))
+            next_sample = t.step + 20
+        if k > 1000:
+            samples[k] = (t.joint_angle_rad[0], t.joint_angle_rad[1])
+    rig.request("stop")
+    st_end = rig.status()
+    assert mode_name(st_end.mode) in ("READY", "TRACKING") and not st_end.faults, [f.text for f in st_end.faults]
+    ks = sorted(samples)
+
+    def rms(joint, amp, lag):
+        return math.sqrt(sum((samples[k][joint] - amp * math.sin(w * (k - lag))) ** 2 for k in ks) / len(ks))
+    yaw_rms, pitch_rms = rms(0, amp_rad, 0), rms(1, 0.5 * amp_rad, 0)
+    yaw_max = max(abs(samples[k][0] - amp_rad * math.sin(w * k)) for k in ks)
+    best_lag = min(range(0, 201), key=lambda lag: rms(0, amp_rad, lag))
+    implied_lag_s = yaw_rms * math.sqrt(2) / (amp_rad * 2 * math.pi * freq_hz)
+    print(f"lockstep gaze sine {freq_hz} Hz, yaw amp {math.degrees(amp_rad):.1f} deg: yaw rms {math.degrees(yaw_rms):.3f} deg "
+          f"max {math.degrees(yaw_max):.3f} deg, pitch rms {math.degrees(pitch_rms):.3f} deg; best-fit lag {best_lag} steps "
+          f"(residual rms {math.degrees(rms(0, amp_rad, best_lag)):.3f} deg), implied lag {implied_lag_s * 1000:.0f} ms "
+          f"({len(ks)} truth samples)")
+    assert len(ks) > 200
+    assert implied_lag_s < 0.15 and best_lag < 150
+    assert rms(0, amp_rad, best_lag) < math.radians(1.0)
+    assert pitch_rms * math.sqrt(2) / (0.5 * amp_rad * 2 * math.pi * freq_hz) < 0.15
+    _back_to_zero(rig)
+
+
 def test_stall_faults_within_3_cycles_of_the_stall_report(rig):
-    wire = Wire(rig.db)
+    before = rig.status()
+    assert mode_name(before.mode) in ("READY", "TRACKING") and not before.faults, [f.text for f in before.faults]
+    wire = Wire(rig)
     try:
         rig.tb.inject("mota", stall=True)
         rig.request("joint_target", joint=joint_target(position_rad=[0, math.radians(10), 0]))
@@ -590,7 +550,8 @@ def test_stall_faults_within_3_cycles_of_the_stall_report(rig):
                                          and int(sig["faults"]) & int(pc.Fault.STALL) for fid, d in s["frames"]))
     n = reaction(steps, stalled) if stalled is not None else None
     print(f"stall: DRIVE_STATUS A with the stall bit after SYNC({stalled}), outputs off {n} cycles later, "
-          f"FAULT at step {fault_step(st, 'drive A')}; faults {texts}")
+          f"FAULT at step {fault_step(st, 'drive A')}; faults {texts}; wire log steps "
+          f"{steps[0]['step'] if steps else None}..{steps[-1]['step'] if steps else None}")
     assert stalled is not None, "no stall bit on the wire"
     assert n is not None and 1 <= n <= 3
     assert any(t.startswith("drive A") for t in texts)
@@ -614,7 +575,7 @@ def _ready_and_drained(rig):
 
 def _e2e_fault(rig, inject, expect_kind):
     _ready_and_drained(rig)
-    wire = Wire(rig.db)
+    wire = Wire(rig)
     try:
         rig.tb.inject("mota", **inject)
         st = rig.status(mode="FAULT")
@@ -659,7 +620,7 @@ def test_corrupt_every_frame_feedback_timeout_within_3_cycles(rig):
 
 def test_silent_node_feedback_timeout_within_3_steps(rig):
     _ready_and_drained(rig)
-    wire = Wire(rig.db)
+    wire = Wire(rig)
     try:
         rig.tb.inject("motb", silent=True)
         st = rig.status(mode="FAULT")
@@ -677,7 +638,7 @@ def test_silent_node_feedback_timeout_within_3_steps(rig):
 
 def test_encoder_jump_faults_within_3_cycles(rig):
     _ready_and_drained(rig)
-    wire = Wire(rig.db)
+    wire = Wire(rig)
     try:
         rig.tb.inject("yaw", count_jump=20000)
         st = rig.status(mode="FAULT")
