@@ -129,7 +129,7 @@ void write_frame_json(std::ostream& out, const std::string& frame, const FrameRe
     first = false;
     o << "{\"id\": " << t.id << ", \"azimuth_rad\": " << t.azimuth_rad << ", \"elevation_rad\": " << t.elevation_rad
       << ", \"depth_m\": " << t.depth_m << ", \"sigma_depth_m\": " << t.sigma_depth_m
-      << ", \"moving\": " << (t.seen_now ? "true" : "false") << ", \"motion\": " << t.speed_rad_s << "}";
+      << ", \"moving\": " << (t.seen_now && !t.stopped ? "true" : "false") << ", \"motion\": " << t.speed_rad_s << "}";
   }
   o << "], \"target\": ";
   if (r.target) o << *r.target;
