@@ -38,7 +38,7 @@ segmentation:                        # perception.md: ego-motion prediction + ro
   valid_erode_px: 2                  # [0, 20] px kept away from the mirror ring's edges
   motion_levels: 3                   # [1, 6] pyramid levels of the dominant-motion fit
   motion_iterations: 4               # [1, 20] IRLS iterations per coarse level
-  motion_finest_iterations: 1        # [0, 20] IRLS iterations at full panorama resolution
+  motion_finest_iterations: 0        # [0, 20] IRLS iterations at full panorama resolution (0: the half-resolution fit is final)
   tukey_c: 4.685                     # [1, 20] Tukey biweight constant (robust σ units)
   parallax_px: 2                     # [0, 8] px; a flagged 3x3 patch matching the background within ±this shift is static (0: off)
   illumination_window_px: 16         # [0, 64] px; window of the local gain/offset/slope lighting fit, laid every half (≤ 1: off)

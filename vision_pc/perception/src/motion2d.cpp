@@ -138,9 +138,11 @@ Motion2dResult estimate_dominant_motion(const cv::Mat& prev, const cv::Mat& cur,
     const double cx = cx0 * scale, cy = cy0 * scale;
     const double s = std::max(P.cols, P.rows) / 2.0;  // coordinate normalisation for conditioning
     const int border = config.wrap_x ? cv::BORDER_WRAP : cv::BORDER_REPLICATE;
-    wrap_sobel(P, gx, 1, 0, config.wrap_x);
-    wrap_sobel(P, gy, 0, 1, config.wrap_x);
     const int iters = l == 0 ? config.finest_iterations : config.iterations;
+    if (iters > 0) {  // (no gradients for a level that is not iterated)
+      wrap_sobel(P, gx, 1, 0, config.wrap_x);
+      wrap_sobel(P, gy, 0, 1, config.wrap_x);
+    }
     const int stride = l == 0 ? 2 : 1;  // the finest level has pixels to spare: sample a quincunx half
     for (int it = 0; it < iters; ++it) {
       affine_maps(m, C.size(), cx, cy, mapx, mapy);

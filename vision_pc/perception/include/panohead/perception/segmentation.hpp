@@ -33,7 +33,7 @@
 namespace panohead::perception {
 
 struct SegmentationConfig {
-  Motion2dConfig motion{.levels = 3, .iterations = 4, .finest_iterations = 1, .tukey_c = 4.685,
+  Motion2dConfig motion{.levels = 3, .iterations = 4, .finest_iterations = 0, .tukey_c = 4.685,
                         .min_sigma = 1.0, .wrap_x = true};
   double threshold = 4.0;         // normalised residual threshold (robust standard deviations)
   double misregistration_px = 0.5;  // δ above: alignment tolerance, panorama pixels
