@@ -23,8 +23,8 @@ resting on its stop — is reproduced step-exactly with the bench's brake releas
 from __future__ import annotations
 
 import math
-import select
 import subprocess
+import threading
 import time
 
 import can
@@ -66,21 +66,29 @@ class Wire:
     def __init__(self, rig):
         self.db = rig.db
         self.step0 = rig.sim_step()  # SYNC carries the step modulo 2^16: unwrapped near this one
-        # Line-buffered: into a pipe candump's stdio buffers ~4 KB, which SIGTERM could cut off the
-        # tail of the log (the frames of the last steps, where a fault's trigger usually is).
+        # Line-buffered, and drained by a thread all along: a pipe left unread fills (64 KB, ~300
+        # steps of traffic), candump then blocks, its socket overflows and the log loses frames.
         self.proc = subprocess.Popen(["stdbuf", "-oL", "candump", "-L", "vcan0"], stdout=subprocess.PIPE, text=True)
+        self._lines: list[str] = []
+        self._listening = threading.Event()
+        self._reader = threading.Thread(target=self._drain, daemon=True)
+        self._reader.start()
         # Listening once it prints its first frame (the lockstep bus is never quiet): a fixed
         # sleep was not always enough for candump to start in the emulated VM.
-        ready, _, _ = select.select([self.proc.stdout], [], [], 60.0)
-        assert ready, "candump printed nothing within 60 s"
-        self._first = self.proc.stdout.readline()
+        assert self._listening.wait(60.0), "candump printed nothing within 60 s"
+
+    def _drain(self):
+        for line in self.proc.stdout:
+            self._lines.append(line)
+            self._listening.set()
 
     def stop(self):
         time.sleep(0.3)
         self.proc.terminate()
-        out, _ = self.proc.communicate(timeout=10)
+        self.proc.wait(timeout=10)
+        self._reader.join(10)
         self.frames = []
-        for line in (self._first + out).splitlines():
+        for line in self._lines:
             parts = line.split()
             if len(parts) == 3 and "#" in parts[2]:
                 fid, data = parts[2].split("#")
@@ -322,11 +330,17 @@ def test_homing_from_resting_on_pitch_stop(rig):
 def _recover(rig, rehome=False):
     rig.tb.clear()
     # A drive's E2E bucket drains 1 frame per 100 steps once the link is clean: retry until then.
+    # Frames lost while a drive's feedback was corrupt are counted (counter gap) once it is clean
+    # again, which can trip the budget anew just after a reset: reset until DISABLED holds.
     wall_deadline = time.monotonic() + WALL_LIMIT_S
     while True:
         rep = rig.client.request(REQUEST_KINDS["reset_fault"], timeout_s=10)
-        if rep.code.name == "OK":
-            break
+        if rep.code.name == "OK" and rig.client.wait_until(
+                lambda c: c.status is not None and mode_name(c.status.mode) == "DISABLED", 10.0):
+            s0 = rig.sim_step()
+            rig.tb.wait_for(lambda t: t.step > s0 + 20, timeout_s=WALL_LIMIT_S)
+            if mode_name(rig.status().mode) == "DISABLED":
+                break
         assert time.monotonic() < wall_deadline, f"reset_fault still refused: {rep.message}"
         time.sleep(0.1)
     rig.status(mode="DISABLED")
@@ -387,7 +401,7 @@ def _stream_then_watch_hold(rig, client, silence, budget_steps=3000):
     step at which the held trajectory came to rest and its target moved to the stopping point).
     An unheld trajectory to 1 rad would accelerate to ~3 rad/s and peak only ~300 steps in."""
     client.stream_gaze(gaze_target(azimuth_rad=1.0))
-    samples, applied, held = [], None, None
+    samples, applied, held, before = [], None, None, None
     wall_deadline = time.monotonic() + WALL_LIMIT_S
     silenced = False
     while held is None:
@@ -397,6 +411,8 @@ def _stream_then_watch_hold(rig, client, silence, budget_steps=3000):
             continue
         step, tgt = js.stamp_ns // 1_000_000, js.joints[0].target_rad
         samples.append((step, tgt, js.joints[0].position_rad, js.joints[0].velocity_rad_s))
+        if applied is None and abs(tgt - 1.0) > 1e-6:
+            before = step  # last joint state still without the sample: it was applied after this
         if applied is None and abs(tgt - 1.0) < 1e-6:
             applied = step
             silence()
@@ -406,8 +422,11 @@ def _stream_then_watch_hold(rig, client, silence, budget_steps=3000):
         assert not samples or samples[-1][0] - samples[0][0] < budget_steps, "hold not reached within the step budget"
     assert silenced
     after = [s for s in samples if s[0] >= applied]
-    peak = max(after, key=lambda s: s[3])
-    return applied, peak[0], held, peak[3]
+    i = max(range(len(after)), key=lambda k: after[k][3])
+    # Joint states arrive in wall time (100 Hz), so in steps they are sparse: the true peak lies
+    # within one sample spacing of the sampled one.
+    spacing = max(after[min(i + 1, len(after) - 1)][0] - after[i][0], after[i][0] - after[max(i - 1, 0)][0])
+    return (before if before is not None else applied, applied), after[i][0], held, after[i][3], spacing
 
 
 def _settled_hold(rig, hold_target_rad, budget_steps=1500):
@@ -432,16 +451,19 @@ def test_gaze_stream_deadline_decelerates_to_hold_in_steps(rig):
     ramp_steps = math.ceil(1000.0 * cfg["max_accel_deg_s2"] / cfg["max_jerk_deg_s3"])
     rep = rig.request("set_parameters", parameters=[("gaze_deadline_s", 0.1)])
     try:
-        applied, peak, rest, v_peak = _stream_then_watch_hold(rig, rig.client, lambda: None)
+        (applied_lo, applied), peak, rest, v_peak, spacing = _stream_then_watch_hold(rig, rig.client, lambda: None)
     finally:
         rig.request("set_parameters", parameters=[("gaze_deadline_s", 0.5)])
     js = rig.joint_state()
     hold_target = js.joints[0].target_rad
-    print(f"gaze deadline 100 steps: sample applied at step {applied}, deceleration from {v_peak:.3f} rad/s began "
-          f"at step {peak} ({peak - applied} steps), at rest at the hold point {hold_target:.4f} rad at step {rest}")
+    print(f"gaze deadline 100 steps: sample applied in steps ({applied_lo}, {applied}], deceleration from {v_peak:.3f} rad/s "
+          f"began at step {peak} ({peak - applied}..{peak - applied_lo} steps later; joint states {spacing} steps apart there), "
+          f"at rest at the hold point {hold_target:.4f} rad at step {rest}")
     # 100 steps, plus the acceleration ramp-down and the servo's and the measured-speed filter's lag
-    # (alpha 0.1: ~10 steps; 20 allowed); an unheld trajectory would accelerate on to 3 rad/s.
-    assert 100 <= peak - applied <= 100 + ramp_steps + 20
+    # (alpha 0.1: ~10 steps; 20 allowed), within the joint states' sampling in steps; an unheld
+    # trajectory would accelerate on to 3 rad/s.
+    assert peak - applied_lo >= 100 - spacing
+    assert peak - applied <= 100 + ramp_steps + 20 + spacing
     assert v_peak < 2.5
     assert hold_target < 1.0 - 1e-3, "held short of the streamed target (it was still moving)"
     rig.status(mode="READY")
@@ -466,7 +488,7 @@ def test_owner_liveliness_lost_decelerates_to_hold(rig):
         assert other.wait_for_server(30.0)
         rep = other.request(REQUEST_KINDS["take_control"], timeout_s=10)
         assert rep.code.name == "OK", rep.message
-        applied, peak, rest, v_peak = _stream_then_watch_hold(rig, other, vanish)
+        (_, applied), peak, rest, v_peak, spacing = _stream_then_watch_hold(rig, other, vanish)
         st = rig.status(mode="READY")
         no_owner = not st.has_owner
     finally:
