@@ -284,12 +284,19 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
       for (int j = 0; j < ey.cols; ++j) in[j] = yy[j] >= 0.f && yy[j] <= last;
     }
   }
+  // cv::remap converts float maps to its fixed-point form on every call; converting once for the
+  // whole stack (same rounding, so the same samples) saves that per entry.
+  cv::Mat lin_xy, lin_frac, near_xy, no_frac;
+  if (!still && !stack_.empty()) {
+    cv::convertMaps(ex, ey, lin_xy, lin_frac, CV_16SC2, false);
+    cv::convertMaps(ex, ey, near_xy, no_frac, CV_16SC2, true);
+  }
   cv::Mat moved, moved_mask;
   for (auto& entry : stack_) {
     if (still && same_light) continue;
     if (!still) {
-      cv::remap(entry.gray, moved, ex, ey, cv::INTER_LINEAR, cv::BORDER_WRAP);
-      cv::remap(entry.moving, moved_mask, ex, ey, cv::INTER_NEAREST, cv::BORDER_WRAP);
+      cv::remap(entry.gray, moved, lin_xy, lin_frac, cv::INTER_LINEAR, cv::BORDER_WRAP);
+      cv::remap(entry.moving, moved_mask, near_xy, cv::noArray(), cv::INTER_NEAREST, cv::BORDER_WRAP);
       std::swap(entry.moving, moved_mask);
     } else {
       moved = entry.gray;
@@ -768,28 +775,42 @@ void MotionSegmenter::suppress_local_illumination(const cv::Mat& cur, const cv::
 }
 
 void MotionSegmenter::suppress_illumination(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const {
-  // Local zero-mean NCC over 5×5 windows and the local brightness ratio, from box filters.
-  cv::Mat c = cur.clone(), b = background.clone();
-  const cv::Mat bad = (c != c) | (b != b);
-  c.setTo(0.f, bad);
-  b.setTo(0.f, bad);
-  const cv::Size win(5, 5);
-  cv::Mat mc, mb, mcc, mbb, mcb;
-  cv::boxFilter(c, mc, CV_32F, win);
-  cv::boxFilter(b, mb, CV_32F, win);
-  cv::boxFilter(c.mul(c), mcc, CV_32F, win);
-  cv::boxFilter(b.mul(b), mbb, CV_32F, win);
-  cv::boxFilter(c.mul(b), mcb, CV_32F, win);
+  // Local zero-mean NCC over 5×5 windows and the local brightness ratio, at the flagged pixels only
+  // (a few per cent of the panorama). The window means are what cv::boxFilter gives (reflect-101
+  // border, products rounded to float, sums in double, ×1/25 rounded to float): the grey levels
+  // and their float products are sums of few significant bits, which double adds exactly in any
+  // order, so the per-pixel sum equals the filter's running sum.
+  constexpr int kRadius = 2;
+  constexpr double kScale = 1.0 / ((2 * kRadius + 1) * (2 * kRadius + 1));
+  const int w = mask.cols, h = mask.rows;
+  const auto reflect = [](int x, int n) { return x < 0 ? -x : (x >= n ? 2 * n - 2 - x : x); };
   const auto ncc_min = static_cast<float>(config_.shadow_ncc);
   const auto rmax = static_cast<float>(config_.shadow_ratio_max);
-  for (int i = 0; i < mask.rows; ++i) {
+  for (int i = 0; i < h; ++i) {
     auto* m = mask.ptr<std::uint8_t>(i);
-    const auto* bd = bad.ptr<std::uint8_t>(i);
-    for (int j = 0; j < mask.cols; ++j) {
-      if (!m[j] || bd[j]) continue;
-      const float ac = mc.at<float>(i, j), ab = mb.at<float>(i, j);
-      const float vc = mcc.at<float>(i, j) - ac * ac, vb = mbb.at<float>(i, j) - ab * ab;
-      const float cov = mcb.at<float>(i, j) - ac * ab;
+    const float* ci = cur.ptr<float>(i);
+    const float* bi = background.ptr<float>(i);
+    for (int j = 0; j < w; ++j) {
+      if (!m[j] || !(ci[j] == ci[j]) || !(bi[j] == bi[j])) continue;  // NaN: unseen
+      double sc = 0, sb = 0, scc = 0, sbb = 0, scb = 0;
+      for (int dy = -kRadius; dy <= kRadius; ++dy) {
+        const int y = reflect(i + dy, h);
+        const float* cy = cur.ptr<float>(y);
+        const float* by = background.ptr<float>(y);
+        for (int dx = -kRadius; dx <= kRadius; ++dx) {
+          const int x = reflect(j + dx, w);
+          float c = cy[x], b = by[x];
+          if (!(c == c) || !(b == b)) c = b = 0.f;  // a sample unseen in either image counts as 0 in both
+          sc += c;
+          sb += b;
+          scc += c * c;
+          sbb += b * b;
+          scb += c * b;
+        }
+      }
+      const auto ac = static_cast<float>(sc * kScale), ab = static_cast<float>(sb * kScale);
+      const float vc = static_cast<float>(scc * kScale) - ac * ac, vb = static_cast<float>(sbb * kScale) - ab * ab;
+      const float cov = static_cast<float>(scb * kScale) - ac * ab;
       if (vc < 4.f || vb < 4.f || ab < 1.f || ac < 1.f) continue;  // flat patch: texture says nothing
       const float ncc = cov / std::sqrt(vc * vb);
       const float ratio = ac / ab;
