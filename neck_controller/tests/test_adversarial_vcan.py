@@ -22,9 +22,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from hil import testing
-from hil.client.client import REQUEST_KINDS, Client, mode_name
+from hil.client.client import REQUEST_KINDS, Client, joint_target, mode_name
 
-from adversarial_streams import SOFT, TOL, command, send_and_check
+from adversarial_streams import RANGE, SOFT, TOL, command, send_and_check
 from hil_rig import WALL_LIMIT_S, Rig
 
 pytestmark = pytest.mark.vcan
@@ -88,3 +88,22 @@ def test_adversarial_streams_over_vcan_keep_truth_inside_soft_limits(rig, cmds):
     rep = r.client.request(REQUEST_KINDS["set_parameters"], timeout_s=15,
                            parameters=[("disparity_far_rad", 0.05), ("disparity_near_rad", 0.3), ("k_roll", 0.3), ("gaze_deadline_s", 0.5)])
     assert rep.code.name == "OK", rep.message
+
+
+@pytest.mark.parametrize("signs", [(1, 1, 1), (-1, -1, -1)], ids=["upper_corner", "lower_corner"])
+def test_full_range_targets_stop_at_the_soft_limits_by_ground_truth(rig, signs):
+    """The random streams above rarely stay long enough on a limit for the head to get there; this
+    one holds every joint at the edge of its accepted range (the soft limit lies 2° inside) until
+    the head has arrived, so the clamp is checked where it matters: at the limit, by ground truth."""
+    r, _ = rig
+    target = tuple(s * RANGE[j] for j, s in enumerate(signs))
+    rep = r.client.request(REQUEST_KINDS["joint_target"], timeout_s=15.0, joint=joint_target(position_rad=target))
+    assert rep.code.name == "OK", rep.message
+    t0 = check_truth(r)
+    # 176° of yaw at the shipped 172°/s with its acceleration ramps: < 1.6 s; 2500 steps leave margin.
+    t = check_truth(r, until_step=t0.step + 2500)
+    for j, s in enumerate(signs):
+        q = t.joint_angle_rad[j]
+        assert s * q > SOFT[j] - math.radians(0.5), \
+            f"joint {j} at {math.degrees(q):.3f} deg: did not reach its soft limit {math.degrees(s * SOFT[j]):.1f} (target {math.degrees(target[j]):.1f})"
+        assert abs(q) <= SOFT[j] + TOL, f"joint {j} truly at {math.degrees(q):.3f} deg, past soft limit ±{math.degrees(SOFT[j]):.1f}"
