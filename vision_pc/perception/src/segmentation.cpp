@@ -349,8 +349,17 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
           median_n_still_[j] += sample_still;
         }
       }
-      for (const auto& [a, b] : sorting_network_) {
-        for (float* buf : {median_still_.data(), median_all_.data()}) {
+      const float* c = seen_gray.ptr<float>(i);
+      // Sort a buffer only if some pixel of the row reads it (mostly only the still one does).
+      bool read_still = false, read_all = false;
+      for (std::size_t j = 0; j < w; ++j) {
+        if (!(c[j] == c[j])) continue;
+        if (median_n_still_[j] >= need) read_still = true;
+        else if (median_n_all_[j] >= need) read_all = true;
+      }
+      for (float* buf : {read_still ? median_still_.data() : nullptr, read_all ? median_all_.data() : nullptr}) {
+        if (!buf) continue;
+        for (const auto& [a, b] : sorting_network_) {
           float* ra = buf + static_cast<std::size_t>(a) * w;
           float* rb = buf + static_cast<std::size_t>(b) * w;
           for (std::size_t j = 0; j < w; ++j) {
@@ -360,7 +369,6 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
           }
         }
       }
-      const float* c = seen_gray.ptr<float>(i);
       float* r = residual.ptr<float>(i);
       float* bg = background.ptr<float>(i);
       auto* u = usable.ptr<std::uint8_t>(i);
