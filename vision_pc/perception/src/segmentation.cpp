@@ -50,6 +50,40 @@ std::vector<std::pair<int, int>> batcher_network(int n) {
   return out;
 }
 
+void carry_stack_frame(const cv::Mat& src, const cv::Mat& xy, const cv::Mat& frac, const cv::Mat& inside, float gain,
+                       float offset, cv::Mat& dst) {
+  CV_Assert(src.type() == CV_32FC1 && xy.type() == CV_16SC2 && frac.type() == CV_16UC1 && inside.type() == CV_8UC1 &&
+            xy.size() == src.size() && frac.size() == src.size() && inside.size() == src.size() &&
+            (dst.empty() || dst.data != src.data));
+  // cv::remap's bilinear weights are products of multiples of 1/32, exact in float, summed in this
+  // order; its BORDER_WRAP index is cv::borderInterpolate's.
+  constexpr int kTab = cv::INTER_TAB_SIZE;
+  constexpr float kStep = 1.f / kTab;
+  const int w = src.cols, h = src.rows;
+  const auto wrap = [](int p, int n) { return p < 0 ? p - ((p - n + 1) / n) * n : (p >= n ? p % n : p); };
+  dst.create(src.size(), CV_32FC1);
+  for (int i = 0; i < h; ++i) {
+    const auto* pxy = xy.ptr<std::int16_t>(i);
+    const auto* pf = frac.ptr<std::uint16_t>(i);
+    const auto* in = inside.ptr<std::uint8_t>(i);
+    float* d = dst.ptr<float>(i);
+    for (int j = 0; j < w; ++j) {
+      if (!in[j]) {
+        d[j] = std::numeric_limits<float>::quiet_NaN();
+        continue;
+      }
+      const int sx = pxy[2 * j], sy = pxy[2 * j + 1];
+      const float fx = static_cast<float>(pf[j] & (kTab - 1)) * kStep, fy = static_cast<float>(pf[j] >> cv::INTER_BITS) * kStep;
+      const float w0 = (1.f - fy) * (1.f - fx), w1 = (1.f - fy) * fx, w2 = fy * (1.f - fx), w3 = fy * fx;
+      const int x0 = wrap(sx, w), x1 = wrap(sx + 1, w), y0 = wrap(sy, h), y1 = wrap(sy + 1, h);
+      const float* r0 = src.ptr<float>(y0);
+      const float* r1 = src.ptr<float>(y1);
+      const float sample = r0[x0] * w0 + r0[x1] * w1 + r1[x0] * w2 + r1[x1] * w3;
+      d[j] = gain * sample + offset;
+    }
+  }
+}
+
 void clean_mask(cv::Mat& mask, int close_px, int open_px) {
   const int pad = std::max(close_px, open_px) + 1;
   cv::Mat padded;
@@ -295,12 +329,14 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   for (auto& entry : stack_) {
     if (still && same_light) continue;
     if (!still) {
-      cv::remap(entry.gray, moved, lin_xy, lin_frac, cv::INTER_LINEAR, cv::BORDER_WRAP);
       cv::remap(entry.moving, moved_mask, near_xy, cv::noArray(), cv::INTER_NEAREST, cv::BORDER_WRAP);
       std::swap(entry.moving, moved_mask);
-    } else {
-      moved = entry.gray;
+      cv::Mat carried;  // a new buffer: the old one may be shared (the stack's front is last_gray_)
+      carry_stack_frame(entry.gray, lin_xy, lin_frac, inside_rows, g1, off, carried);
+      entry.gray = carried;
+      continue;
     }
+    moved = entry.gray;
     entry.gray.create(moved.size(), CV_32FC1);
     for (int i = 0; i < moved.rows; ++i) {
       const float* src = moved.ptr<float>(i);

@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <vector>
 #include <numbers>
@@ -205,6 +206,45 @@ TEST(Segmentation, BatcherNetworkSortsEveryInputOfEachSize) {
     }
   }
   EXPECT_EQ(batcher_network(8).size(), 19u);  // Batcher's network for 8 inputs has 19 comparators
+}
+
+TEST(Segmentation, StackCarryEqualsRemapThenGainBitForBit) {
+  // The stack carry replaces cv::remap(INTER_LINEAR, BORDER_WRAP) + a gain/offset pass: the same
+  // numbers, also where the map leaves the image (columns and rows wrap) and on unseen samples.
+  const int w = 97, h = 31;
+  cv::Mat src(h, w, CV_32FC1), mx(h, w, CV_32FC1), my(h, w, CV_32FC1), inside(h, w, CV_8UC1);
+  cv::RNG rng(7);
+  rng.fill(src, cv::RNG::UNIFORM, 0.0, 255.0);
+  for (int k = 0; k < 40; ++k) src.at<float>(rng.uniform(0, h), rng.uniform(0, w)) = std::numeric_limits<float>::quiet_NaN();
+  for (int i = 0; i < h; ++i)
+    for (int j = 0; j < w; ++j) {
+      mx.at<float>(i, j) = static_cast<float>(j + rng.uniform(-3.0, 3.0) + (j < 5 ? -6.0 : 0.0) + (j > w - 5 ? 6.0 : 0.0));
+      my.at<float>(i, j) = static_cast<float>(i + rng.uniform(-3.0, 3.0));
+      inside.at<std::uint8_t>(i, j) = rng.uniform(0, 10) > 0;
+    }
+  const float gain = 1.03f, offset = -1.7f;
+  cv::Mat ref;
+  cv::remap(src, ref, mx, my, cv::INTER_LINEAR, cv::BORDER_WRAP);
+  cv::Mat xy, frac, out;
+  cv::convertMaps(mx, my, xy, frac, CV_16SC2, false);
+  carry_stack_frame(src, xy, frac, inside, gain, offset, out);
+  int compared = 0;
+  for (int i = 0; i < h; ++i)
+    for (int j = 0; j < w; ++j) {
+      const float got = out.at<float>(i, j);
+      if (!inside.at<std::uint8_t>(i, j)) {
+        ASSERT_TRUE(std::isnan(got)) << i << "," << j;
+        continue;
+      }
+      const float want = gain * ref.at<float>(i, j) + offset;
+      if (std::isnan(want)) {
+        ASSERT_TRUE(std::isnan(got)) << i << "," << j;
+      } else {
+        ASSERT_EQ(got, want) << i << "," << j;  // exact: same weights, same order
+        ++compared;
+      }
+    }
+  EXPECT_GT(compared, w * h / 2);
 }
 
 TEST(Panorama, EgoWarpMapOfAGeneralRotationMatchesTheExactMap) {
