@@ -66,28 +66,14 @@ int main(int argc, char** argv) {
     cli.parse(argc, argv);
     if (cli.answer_help_or_version(std::cout)) return 0;
     NeckConfig cfg = load_config_file(*cli.value("config"));
-    auto int_option = [&](const char* name, long lo, long hi) {
-      const std::string v = *cli.value(name);
-      std::size_t used = 0;
-      long n = 0;
-      try {
-        n = std::stol(v, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (v.empty() || used != v.size() || n < lo || n > hi)
-        throw panohead::cli::UsageError("--" + std::string(name) + " '" + v + "': expected an integer in [" + std::to_string(lo) + ", " +
-                                        std::to_string(hi) + "]");
-      return n;
-    };
     if (cli.is_set("clock")) {
       const std::string m = *cli.value("clock");
       if (m != "realtime" && m != "lockstep") throw panohead::cli::UsageError("--clock must be 'realtime' or 'lockstep', got '" + m + "'");
       cfg.app.lockstep = m == "lockstep";
     }
-    if (cli.is_set("dds-domain")) cfg.app.dds_domain_id = static_cast<int>(int_option("dds-domain", 0, 232));
+    if (cli.is_set("dds-domain")) cfg.app.dds_domain_id = static_cast<int>(cli.integer("dds-domain", 0, 232));
     if (cli.is_set("estop-chip")) cfg.app.estop_gpio_chip = *cli.value("estop-chip");
-    if (cli.is_set("estop-line")) cfg.app.estop_gpio_line = static_cast<int>(int_option("estop-line", 0, 1023));
+    if (cli.is_set("estop-line")) cfg.app.estop_gpio_line = static_cast<int>(cli.integer("estop-line", 0, 1023));
     if (cli.is_set("check-config")) {
       std::cout << "neck_controller: " << *cli.value("config") << ": config ok (period " << cfg.app.period_us << " us, "
                 << (cfg.app.lockstep ? "lockstep" : "real time") << ", CAN " << cfg.app.can_interface << ")\n";
@@ -95,8 +81,8 @@ int main(int argc, char** argv) {
     }
     const std::string backend = cli.value_or("backend", "can");
     if (backend != "can" && backend != "sim") throw panohead::cli::UsageError("--backend must be 'can' or 'sim', got '" + backend + "'");
-    const std::int64_t max_cycles = cli.is_set("cycles") ? int_option("cycles", 0, 1L << 40) : -1;
-    const long status_every = int_option("status-every", 0, 1L << 30);
+    const std::int64_t max_cycles = cli.is_set("cycles") ? cli.integer("cycles", 0, 1L << 40) : -1;
+    const long status_every = cli.integer("status-every", 0, 1L << 30);
     Vec3 target{};
     const bool have_target = cli.is_set("target");
     if (have_target && !parse_target_deg(*cli.value("target"), target))

@@ -266,26 +266,12 @@ int run_process(int argc, char** argv) {
     if (cli.answer_help_or_version(std::cout)) return 0;
     const std::string path = *cli.value("config");
     VisionConfig cfg = read_vision_config(path);
-    auto integer = [&](const char* name, long lo, long hi) -> std::optional<long> {
-      const auto v = cli.value(name);
-      if (!v) return std::nullopt;
-      std::size_t used = 0;
-      long n = 0;
-      try {
-        n = std::stol(*v, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != v->size() || v->empty() || n < lo || n > hi)
-        throw cli::UsageError("--" + std::string(name) + " '" + *v + "': expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-      return n;
-    };
-    if (auto d = integer("dds-domain", 0, 232)) cfg.domain_id = static_cast<int>(*d);
+    if (cli.value("dds-domain")) cfg.domain_id = static_cast<int>(cli.integer("dds-domain", 0, 232));
     if (auto s = cli.value("spool")) cfg.spool = *s;
     RunOptions opt;
     opt.config_path = path;
     opt.record = cli.value_or("record", "");
-    opt.max_frames = *integer("max-frames", 0, 1'000'000'000);
+    opt.max_frames = static_cast<decltype(opt.max_frames)>(cli.integer("max-frames", 0, 1'000'000'000));
     if (cli.is_set("check-config")) {
       std::cout << "vision_pc: " << path << ": config ok (calib " << cfg.calib_file << ", DDS domain " << cfg.domain_id << ")" << std::endl;
       return 0;
