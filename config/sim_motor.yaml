@@ -49,6 +49,8 @@ joints:
     inertia_kg_m2: 0.015        # [1e-5, 10] head inertia about the yaw axis
     viscous_nm_s_per_rad: 0.01  # [0, 100] bearing friction
     initial_deg: 0.0            # [-180, 180] angle at start (no stops on yaw)
+    home_flag: true             # half-range home flag on the yaw output (reported as the yaw drive's stop_pos bit)
+    home_flag_edge_deg: 0.0     # [-90, 90] the flag reads closed while yaw > this, open otherwise
   pitch:
     inertia_kg_m2: 0.012        # [1e-5, 10]
     viscous_nm_s_per_rad: 0.01  # [0, 100]

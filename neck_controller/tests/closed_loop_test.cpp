@@ -13,11 +13,11 @@ namespace {
 
 using testing::Loop;
 
-TEST(ClosedLoop, HomingFindsYawIndexAndReachesReady) {
+TEST(ClosedLoop, HomingFindsYawFlagEdgeThenIndexAndReachesReady) {
   sim::PlantParams p = testing::plant_params();
-  p.initial_joint_rad[kYaw] = deg_to_rad(1.7);  // parked within half a motor revolution (3°) of zero
+  p.initial_joint_rad[kYaw] = deg_to_rad(-37.0);  // far beyond half a motor revolution (3°) of zero
   Loop loop(testing::fixture_config(), p);
-  ASSERT_TRUE(loop.home_and_ready()) << to_string(loop.ctl.mode());
+  ASSERT_TRUE(loop.home_and_ready(20000)) << to_string(loop.ctl.mode());
   EXPECT_TRUE(loop.ctl.homed());
   loop.run(500);
   const Vec3 truth = loop.truth();

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "closed_loop_fixture.hpp"
@@ -58,6 +59,61 @@ TEST(StateMachine, StartsDisabledUnhomedEnableHoldsAndRefusesTargets) {
   EXPECT_EQ(loop.ctl.mode(), Mode::ready);
   EXPECT_TRUE(loop.ctl.homed());
   EXPECT_EQ(loop.joint({0.1, 0.0, 0.0}).code, Result::ok);
+}
+
+// Yaw homing by the half-range flag, then the index: the encoder index repeats every 6° of yaw
+// (60:1), so the flag edge has to pick the revolution from anywhere in the range.
+class YawFlagHoming : public ::testing::TestWithParam<double> {};
+
+TEST_P(YawFlagHoming, ZeroIsExactFromAnywhereInTheRange) {
+  sim::PlantParams p = testing::plant_params();
+  p.initial_joint_rad[kYaw] = deg_to_rad(GetParam());
+  Loop loop(testing::fixture_config(), p);
+  const std::uint64_t start = loop.n;
+  ASSERT_TRUE(loop.home_and_ready(20000)) << to_string(loop.ctl.mode());
+  const std::uint64_t homing_cycles = loop.n - start;
+  // Motor-side ground truth: the encoder is on the motor, so the zero it defines is the motor angle
+  // over the ratio (the joint itself differs by up to half the gear play).
+  const double truth_rad = loop.drives.plant().state().motor[kMotorYaw].angle_rad / p.motor[kMotorYaw].gear_ratio;
+  const double rad_per_count = 2.0 * kPi / (loop.ctl.config().gears.counts_per_rev * loop.ctl.config().gears.gear_ratio[kMotorYaw]);
+  const double error_counts = (loop.ctl.telemetry().position_rad[kYaw] - truth_rad) / rad_per_count;
+  std::printf("{\"start_deg\": %.1f, \"homing_cycles\": %llu, \"zero_error_counts\": %.2f}\n", GetParam(),
+              static_cast<unsigned long long>(homing_cycles), error_counts);
+  EXPECT_LE(std::fabs(error_counts), 2.0);
+  EXPECT_NEAR(loop.truth()[kYaw], 0.0, p.motor[kYaw].backlash_rad / 2 + 1e-3);
+}
+
+INSTANTIATE_TEST_SUITE_P(StartAngles, YawFlagHoming, ::testing::Values(-80.0, -7.0, 2.0, 45.0, 85.0));
+
+TEST(YawFlagHoming, EdgeOffsetIsHonoured) {
+  sim::PlantParams p = testing::plant_params();
+  p.yaw_home_flag.edge_rad = deg_to_rad(10.0);
+  p.initial_joint_rad[kYaw] = deg_to_rad(-30.0);
+  ControllerConfig c = testing::fixture_config();
+  c.homing.yaw_flag_edge_rad = deg_to_rad(10.0);
+  Loop loop(c, p);
+  ASSERT_TRUE(loop.home_and_ready(20000)) << to_string(loop.ctl.mode());
+  const double truth_rad = loop.drives.plant().state().motor[kMotorYaw].angle_rad / p.motor[kMotorYaw].gear_ratio;
+  EXPECT_NEAR(loop.ctl.telemetry().position_rad[kYaw], truth_rad, deg_to_rad(0.01));
+}
+
+TEST(YawFlagHoming, FlagThatNeverChangesIsAHomingFault) {
+  sim::PlantParams p = testing::plant_params();
+  p.yaw_home_flag.fitted = false;  // reads open everywhere: the search runs positive and never sees an edge
+  ControllerConfig c = testing::fixture_config();
+  c.homing.yaw_flag_search_rad = deg_to_rad(20.0);  // keeps the test short
+  Loop loop(c, p);
+  loop.run(5);
+  ASSERT_EQ(loop.command(K::home).code, Result::ok);
+  const double travel_s = c.homing.yaw_flag_search_rad / c.homing.speed_rad_s;
+  loop.run(static_cast<int>(travel_s / c.period_s) + 10);
+  ASSERT_EQ(loop.ctl.mode(), Mode::fault);
+  ASSERT_GE(loop.ctl.telemetry().fault_count, 1);
+  EXPECT_EQ(loop.ctl.telemetry().faults[0].code, FaultCode::homing_failed);
+  EXPECT_EQ(loop.ctl.telemetry().faults[0].index, kYaw);
+  EXPECT_EQ(describe(loop.ctl.telemetry().faults[0]),
+            "yaw: homing failed (home flag did not change over 20.0 deg of travel: flag missing or broken)");
+  EXPECT_FALSE(loop.ctl.homed());
 }
 
 TEST(StateMachine, FullCycleDisabledHomingReadyTrackingReadyDisabled) {

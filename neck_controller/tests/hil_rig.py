@@ -36,9 +36,10 @@ def _config(tmp_path) -> str:
     return str(path)
 
 
-def _sim_config(tmp_path) -> str:
+def _sim_config(tmp_path, initial_yaw_deg: float) -> str:
     cfg = yaml.safe_load(SIM_CONFIG.read_text())
     cfg["pitch_roll_motor"]["brake_holding_mnm"] = BRAKE_MNM
+    cfg["joints"]["yaw"]["initial_deg"] = initial_yaw_deg
     path = tmp_path / "sim_motor.yaml"
     path.write_text(yaml.safe_dump(cfg))
     return str(path)
@@ -58,7 +59,7 @@ def _lockstep_qos(tmp_path) -> str:
 
 
 class Rig:
-    def __init__(self, tmp_path):
+    def __init__(self, tmp_path, initial_yaw_deg: float = 0.0):
         self.domain = ct.random_domain()
         qos = _lockstep_qos(tmp_path)
         self.env = ct.dds_env(PANOHEAD_QOS_FILE=qos)
@@ -66,7 +67,7 @@ class Rig:
         os.environ["CYCLONEDDS_URI"] = self.env["CYCLONEDDS_URI"]
         os.environ["PANOHEAD_QOS_FILE"] = qos
         hil_dds._profiles = None  # hil.protocol.dds caches the default file's profiles
-        self.sim = SimMotor(clock="lockstep", can="vcan0", config=_sim_config(tmp_path)).start()
+        self.sim = SimMotor(clock="lockstep", can="vcan0", config=_sim_config(tmp_path, initial_yaw_deg)).start()
         self.tb = self.sim.bench()
         self.neck = NeckProcess(["--config", _config(tmp_path), "--backend", "can", "--can", "vcan0",
                                  "--dds-domain", self.domain, "--status-every", "0"], self.env)

@@ -40,6 +40,16 @@ TEST(SimConfig, ShippedFileLoadsWithSpecValues) {
   EXPECT_EQ(validate(p), "");
 }
 
+TEST(SimConfig, YawHomeFlagIsFittedByDefaultAndConfigurable) {
+  const auto shipped = load_sim_config_file(std::string(PANOHEAD_SOURCE_DIR) + "/config/sim_motor.yaml").plant;
+  EXPECT_TRUE(shipped.yaw_home_flag.fitted);
+  EXPECT_DOUBLE_EQ(shipped.yaw_home_flag.edge_rad, 0.0);
+  const auto p = load_sim_config_text("joints:\n  yaw:\n    home_flag: false\n    home_flag_edge_deg: 12.5\n").plant;
+  EXPECT_FALSE(p.yaw_home_flag.fitted);
+  EXPECT_NEAR(p.yaw_home_flag.edge_rad, 12.5 * std::numbers::pi / 180.0, 1e-12);
+  EXPECT_NE(error_of("joints:\n  yaw:\n    home_flag_edge_deg: 95\n").find("joints.yaw.home_flag_edge_deg"), std::string::npos);
+}
+
 TEST(SimConfig, EmptyFileGivesDefaults) {
   const auto c = load_sim_config_text("{}\n");
   EXPECT_EQ(c.plant.motor[kMotorA].gear_ratio, PlantParams::defaults().motor[kMotorA].gear_ratio);

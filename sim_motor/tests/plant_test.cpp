@@ -108,6 +108,17 @@ TEST(Plant, YawMechanicalStepIsFirstOrderWithReflectedInertia) {
   }
 }
 
+TEST(Plant, YawHomeFlagIsClosedExactlyPastItsEdge) {
+  PlantParams p = PlantParams::defaults();
+  p.yaw_home_flag.edge_rad = 0.2;
+  for (const double yaw_rad : {-1.5, 0.19, 0.21, 1.5}) {
+    p.initial_joint_rad[kJointYaw] = yaw_rad;
+    EXPECT_EQ(Plant(p).yaw_home_flag_closed(), yaw_rad > 0.2) << yaw_rad;
+  }
+  p.yaw_home_flag.fitted = false;
+  EXPECT_FALSE(Plant(p).yaw_home_flag_closed());
+}
+
 TEST(Differential, MapsAndInvertsExactly) {
   Rng rng(7);
   for (int k = 0; k < 1000; ++k) {

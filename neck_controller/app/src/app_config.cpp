@@ -100,6 +100,8 @@ NeckConfig load(config::Reader& reader) {
 
   const Section home = root.section("homing");
   c.homing.speed_rad_s = deg_to_rad(home.number("speed_deg_s", 0.1, 57.0, rad_to_deg(d.homing.speed_rad_s)));
+  c.homing.yaw_flag_edge_rad = deg_to_rad(home.number("yaw_flag_edge_deg", -80.0, 80.0, rad_to_deg(d.homing.yaw_flag_edge_rad)));
+  c.homing.yaw_flag_search_rad = deg_to_rad(home.number("yaw_flag_search_deg", 1.0, 400.0, rad_to_deg(d.homing.yaw_flag_search_rad)));
   c.homing.yaw_search_rad = deg_to_rad(home.number("yaw_search_deg", 0.1, 360.0, rad_to_deg(d.homing.yaw_search_rad)));
   c.homing.yaw_index_count = home.integer("yaw_index_count", 0, 1 << 20, 0);
   c.homing.pitch_roll =

@@ -38,8 +38,10 @@ void SimDrives::receive(ControlInput& in, std::uint64_t cycle, int /*timeout_us*
     d.encoder_count = enc_[m].counter16();
     d.state = static_cast<std::uint8_t>(logic_[m].state());
     // Stop contacts as sim_motor's nodes report them: those blocking the motor's direction
-    // (yaw: none; A = pitch + roll; B = pitch − roll).
-    if (m == kMotorA) {
+    // (yaw: none, its stop_pos carries the home flag; A = pitch + roll; B = pitch − roll).
+    if (m == kMotorYaw) {
+      d.stop_pos = plant_.yaw_home_flag_closed();
+    } else if (m == kMotorA) {
       d.stop_pos = s.stop_max[sim::kJointPitch] || s.stop_max[sim::kJointRoll];
       d.stop_neg = s.stop_min[sim::kJointPitch] || s.stop_min[sim::kJointRoll];
     } else if (m == kMotorB) {

@@ -110,7 +110,11 @@ std::string describe(const FaultRecord& f) {
       std::snprintf(buf, sizeof buf, "motor %s: following error %.2f deg (gear output)", motor, rad_to_deg(f.value));
       break;
     case FaultCode::homing_failed:
-      std::snprintf(buf, sizeof buf, "%s: homing failed (no index/stop within the search travel)", joint);
+      if (f.index == kYaw && f.value > 0)  // value: the flag search travel
+        std::snprintf(buf, sizeof buf, "yaw: homing failed (home flag did not change over %.1f deg of travel: flag missing or broken)",
+                      rad_to_deg(f.value));
+      else
+        std::snprintf(buf, sizeof buf, "%s: homing failed (no index/stop within the search travel)", joint);
       break;
     case FaultCode::estop:
       std::snprintf(buf, sizeof buf, "E-stop %s", f.value > 1.5 ? "reported by a drive" : "input active");
@@ -166,6 +170,9 @@ std::string validate(const ControllerConfig& c) {
     return "gravity: mass >= 0, finite centre of mass, feed-forward scale in [0, 2]";
   const HomingConfig& h = c.homing;
   if (!(std::isfinite(h.speed_rad_s) && h.speed_rad_s > 0 && h.speed_rad_s <= 1.0)) return "homing: speed must be in (0, 1] rad/s";
+  if (!(std::isfinite(h.yaw_flag_edge_rad) && std::fabs(h.yaw_flag_edge_rad) < c.range.max_rad[kYaw]))
+    return "homing: yaw flag edge must lie inside the yaw range";
+  if (!(std::isfinite(h.yaw_flag_search_rad) && h.yaw_flag_search_rad > 0)) return "homing: yaw flag search travel must be > 0";
   if (!(std::isfinite(h.yaw_search_rad) && h.yaw_search_rad > 2.0 * kPi / c.gears.gear_ratio[kMotorYaw]))
     return "homing: yaw search travel must exceed one motor revolution";
   if (!(std::isfinite(h.current_limit_a) && h.current_limit_a > 0 && h.current_limit_a <= 12.75)) return "homing: current limit in (0, 12.75] A";
@@ -302,12 +309,14 @@ CommandReply Controller::handle(const Command& cmd, std::int64_t now_ns) {
       } else {
         enter(Mode::homing);
         homed_ = 0;
-        phase_ = HomingPhase::yaw_index;
+        phase_ = HomingPhase::yaw_flag;
         search_ref_ = measured_joints();
         search_start_rad_ = search_ref_[kYaw];
+        flag_read_ = false;
+        yaw_search_dir_ = 1.0;
         status_seen_ = false;
         stall_count_ = 0;
-        put(r, Result::ok, mode_, "homing: yaw index search");
+        put(r, Result::ok, mode_, "homing: yaw flag search");
       }
       break;
     case K::reset_fault:
@@ -427,6 +436,32 @@ void Controller::homing_step(const ControlInput& in, std::int64_t now_ns) {
   const Vec3 q = measured_joints();
   const auto& yaw = in.drive[kMotorYaw];
   switch (phase_) {
+    case HomingPhase::yaw_flag: {
+      if (!yaw.feedback) break;  // no fresh flag reading: hold the ramp
+      const bool closed = yaw.stop_pos;
+      if (!flag_read_) {
+        flag_read_ = true;
+        flag_at_start_ = closed;
+        yaw_search_dir_ = closed ? -1.0 : 1.0;  // closed: yaw is past the edge
+        break;
+      }
+      if (closed != flag_at_start_) {
+        // At the edge: coarse zero (within gear play plus one cycle's travel), well inside the
+        // ±half motor revolution the index step below needs to pick the right revolution.
+        const double shift = h.yaw_flag_edge_rad - q[kYaw];
+        joint_offset_rad_[kYaw] += shift;
+        search_ref_[kYaw] += shift;
+        search_start_rad_ = search_ref_[kYaw];
+        yaw_search_dir_ = 1.0;
+        status_seen_ = false;
+        phase_ = HomingPhase::yaw_index;
+        break;
+      }
+      search_ref_[kYaw] += yaw_search_dir_ * h.speed_rad_s * dt;
+      if (std::fabs(search_ref_[kYaw] - search_start_rad_) > h.yaw_flag_search_rad)
+        fault(FaultCode::homing_failed, kYaw, h.yaw_flag_search_rad, now_ns);
+      break;
+    }
     case HomingPhase::yaw_index: {
       if (yaw.status && !status_seen_) {
         status_seen_ = true;
@@ -435,13 +470,15 @@ void Controller::homing_step(const ControlInput& in, std::int64_t now_ns) {
         break;
       }
       if (status_seen_ && yaw.status && yaw.index_valid && (!index_seen_at_start_ || yaw.index_latch != index_latch_at_start_)) {
-        // Index: absolute count ≡ yaw_index_count (mod cpr). The power-on position is assumed within
-        // half a motor revolution of zero (parked), which picks the revolution.
+        // Index: absolute count ≡ yaw_index_count (mod cpr). The flag edge's coarse zero lies within
+        // half a motor revolution of the true one, which picks the revolution: the offset nearest it.
         const std::int64_t cpr = cfg_.gears.counts_per_rev;
         const std::int64_t c_idx = unwrap_[kMotorYaw].unwrap_nearby(yaw.index_latch);
-        std::int64_t base = (h.yaw_index_count - c_idx) % cpr;
-        if (base > cpr / 2) base -= cpr;
-        if (base <= -cpr / 2) base += cpr;
+        const std::int64_t coarse = std::llround(joint_offset_rad_[kYaw] / kin_.rad_per_count(kMotorYaw));
+        std::int64_t to_index = (h.yaw_index_count - c_idx - coarse) % cpr;
+        if (to_index > cpr / 2) to_index -= cpr;
+        if (to_index <= -cpr / 2) to_index += cpr;
+        const std::int64_t base = coarse + to_index;
         const double new_offset = static_cast<double>(base) * kin_.rad_per_count(kMotorYaw);
         search_ref_[kYaw] += new_offset - joint_offset_rad_[kYaw];
         joint_offset_rad_[kYaw] = new_offset;
@@ -520,7 +557,8 @@ ControlOutput Controller::step(const ControlInput& in) {
         unwrap_[m].reset(unwrap_[m].position());  // re-arm at the new reading
         unwrap_[m].update(d.encoder_count);
       }
-      const bool contact = d.stop_pos || d.stop_neg;
+      // The yaw drive has no stops: its stop_pos bit is the home flag (docs/can_bus_design.md).
+      const bool contact = d.stop_neg || (d.stop_pos && m != kMotorYaw);
       const bool searching = mode_ == Mode::homing && (phase_ == HomingPhase::pitch_stop || phase_ == HomingPhase::roll_stop) &&
                              m != kMotorYaw;
       if (contact && !stop_contact_[m] && active(mode_) && !searching) fault(FaultCode::stop_contact, m, 0.0, in.now_ns);
@@ -540,7 +578,7 @@ ControlOutput Controller::step(const ControlInput& in) {
       drive_faults_[m] = d.faults;
       tel_.current_a[m] = d.current_a;
       std::uint8_t fatal = kFatalDriveBits;
-      const bool searching = mode_ == Mode::homing && phase_ != HomingPhase::yaw_index && phase_ != HomingPhase::go_zero;
+      const bool searching = mode_ == Mode::homing && (phase_ == HomingPhase::pitch_stop || phase_ == HomingPhase::roll_stop);
       if (!searching) fatal |= kStallBit;
       if ((d.faults & fatal) && active(mode_)) fault(FaultCode::drive_fault, m, d.faults, in.now_ns);
     }
@@ -570,9 +608,9 @@ ControlOutput Controller::step(const ControlInput& in) {
     for (int j = 0; j < kJoints; ++j) {
       if (direct) {
         q_ref[j] = search_ref_[j];
-        const bool ramping = (phase_ == HomingPhase::yaw_index && j == kYaw) || (phase_ == HomingPhase::pitch_stop && j == kPitch) ||
-                             (phase_ == HomingPhase::roll_stop && j == kRoll);
-        q_ref_vel[j] = ramping ? cfg_.homing.speed_rad_s : 0.0;
+        const bool yaw_ramp = (phase_ == HomingPhase::yaw_flag || phase_ == HomingPhase::yaw_index) && j == kYaw;
+        const bool ramping = yaw_ramp || (phase_ == HomingPhase::pitch_stop && j == kPitch) || (phase_ == HomingPhase::roll_stop && j == kRoll);
+        q_ref_vel[j] = ramping ? (yaw_ramp ? yaw_search_dir_ : 1.0) * cfg_.homing.speed_rad_s : 0.0;
       } else {
         traj_[j].step();
         q_ref[j] = traj_[j].state().p_rad;
@@ -586,7 +624,7 @@ ControlOutput Controller::step(const ControlInput& in) {
     const Vec3 phi_vel = Kinematics::joint_to_motor(q_ref_vel);
     const Vec3 phi = kin_.counts_to_motor({unwrap_[0].position(), unwrap_[1].position(), unwrap_[2].position()});
     const Vec3 ff = feedforward_v(phi_vel, Kinematics::joint_to_motor(q_ref_acc), q_ref);
-    const bool stop_search = direct && phase_ != HomingPhase::yaw_index;
+    const bool stop_search = direct && (phase_ == HomingPhase::pitch_stop || phase_ == HomingPhase::roll_stop);
     for (int m = 0; m < kMotors; ++m) {
       out.voltage_v[m] = pid_update(cfg_.pid[m], pid_[m], phi_ref[m], phi_vel[m], phi[m], ff[m], dt);
       out.enable[m] = true;

@@ -68,6 +68,10 @@ void Plant::reset() {
   for (int i = 0; i < kMotorCount; ++i) s_.motor[i].angle_rad = a[i] * p_.motor[i].gear_ratio;
 }
 
+bool Plant::yaw_home_flag_closed() const {
+  return p_.yaw_home_flag.fitted && s_.joint[kJointYaw].angle_rad > p_.yaw_home_flag.edge_rad;
+}
+
 std::array<double, kMotorCount> Plant::gear_input_angles_rad() const {
   const auto ab = differential::outputs_from_joints({s_.joint[kJointPitch].angle_rad, s_.joint[kJointRoll].angle_rad});
   return {s_.joint[kJointYaw].angle_rad, ab.a, ab.b};

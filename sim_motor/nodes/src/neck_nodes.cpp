@@ -8,14 +8,15 @@ namespace panohead::sim {
 
 namespace proto = can::proto;
 
-StopContact stop_contact(const PlantState& s, int motor) {
+StopContact stop_contact(const Plant& plant, int motor) {
+  const PlantState& s = plant.state();
   switch (motor) {
     case kMotorA:  // φA = pitch + roll
       return {s.stop_max[kJointPitch] || s.stop_max[kJointRoll], s.stop_min[kJointPitch] || s.stop_min[kJointRoll]};
     case kMotorB:  // φB = pitch − roll
       return {s.stop_max[kJointPitch] || s.stop_min[kJointRoll], s.stop_min[kJointPitch] || s.stop_max[kJointRoll]};
-    default:  // yaw has no stops
-      return {};
+    default:  // yaw has no stops: stop_pos carries the half-range home flag (docs/can_bus_design.md)
+      return {plant.yaw_home_flag_closed(), false};
   }
 }
 
@@ -204,7 +205,7 @@ void NeckNodes::send_step_frames() {
     fb.node = proto::drive_node(i);
     fb.counter = fb_counter_[i];
     fb.state = static_cast<proto::DriveState>(drive_[i].state());
-    const auto contact = stop_contact(s, i);
+    const auto contact = stop_contact(plant_, i);
     fb.stop_pos = contact.positive;
     fb.stop_neg = contact.negative;
     fb.encoder_count = last_reported_[i];
@@ -282,7 +283,7 @@ void NeckNodes::fill_truth(Truth& t) const {
     m.crc_errors = drive_[i].crc_errors();
     m.stale_commands = drive_[i].stale_commands();
     m.timeouts = drive_[i].timeouts();
-    const auto contact = stop_contact(s, i);
+    const auto contact = stop_contact(plant_, i);
     m.stop_pos = contact.positive;
     m.stop_neg = contact.negative;
     m.brake_engaged = s.brake_engaged[i];

@@ -75,7 +75,10 @@ SimConfig load(Reader& r, const std::string& name) {
   p.motor[kYaw] = read_motor(root.section("yaw_motor"), p.motor[kYaw]);
 
   const auto joints = root.section("joints");
-  read_joint(joints.section("yaw"), p.joint[kJointYaw], p.initial_joint_rad[kJointYaw]);
+  const auto yaw = joints.section("yaw");
+  read_joint(yaw, p.joint[kJointYaw], p.initial_joint_rad[kJointYaw]);
+  p.yaw_home_flag.fitted = yaw.boolean("home_flag", true);
+  p.yaw_home_flag.edge_rad = yaw.number("home_flag_edge_deg", -90, 90, 0.0) * kDeg;
   read_joint(joints.section("pitch"), p.joint[kJointPitch], p.initial_joint_rad[kJointPitch]);
   read_joint(joints.section("roll"), p.joint[kJointRoll], p.initial_joint_rad[kJointRoll]);
 

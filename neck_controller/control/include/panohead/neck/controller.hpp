@@ -79,6 +79,11 @@ struct GravityModel {         // head centre of mass in the head frame (docs/fra
 
 struct HomingConfig {
   double speed_rad_s = 0.3;               // search ramp speed (joint side)
+  // Yaw has no stops and its index repeats every motor revolution (360°/ratio of yaw), so a
+  // half-range home flag (closed while yaw > edge; the yaw drive's stop_pos bit) is searched first:
+  // its edge gives zero to well within half a motor revolution, then the nearest index refines it.
+  double yaw_flag_edge_rad = 0.0;         // yaw angle of the flag edge
+  double yaw_flag_search_rad = 3.3;       // give up the flag search after this travel (> the full yaw range)
   double yaw_search_rad = 0.16;           // give up the index search after this travel
   std::int64_t yaw_index_count = 0;       // absolute count (mod counts_per_rev) of the index pulse
   // hard_stop: an unpowered head falls onto its pitch stop under gravity, so "parked" (power-on
@@ -197,7 +202,7 @@ class Controller {
   const ControllerConfig& config() const { return cfg_; }
 
  private:
-  enum class HomingPhase : std::uint8_t { yaw_index, pitch_stop, roll_stop, go_zero };
+  enum class HomingPhase : std::uint8_t { yaw_flag, yaw_index, pitch_stop, roll_stop, go_zero };
   void fault(FaultCode code, int index, double value, std::int64_t now_ns);
   void enter(Mode m);
   void start_hold(HoldReason why);
@@ -233,7 +238,10 @@ class Controller {
   int clear_fault_cycles_ = 0;
   std::uint64_t cycle_ = 0;
   // Homing
-  HomingPhase phase_ = HomingPhase::yaw_index;
+  HomingPhase phase_ = HomingPhase::yaw_flag;
+  bool flag_read_ = false;         // the yaw flag's state at the start of its search is known
+  bool flag_at_start_ = false;
+  double yaw_search_dir_ = 1.0;    // +1 / −1: direction of the yaw ramp
   double search_start_rad_ = 0.0, search_ref_rad_ = 0.0;
   int stall_count_ = 0;
   bool index_seen_at_start_ = false;

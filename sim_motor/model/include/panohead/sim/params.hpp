@@ -42,6 +42,13 @@ struct JointParams {
   double stop_max_rad = 0.6981317;       // +40°
 };
 
+// Half-range home flag on the yaw output (the yaw joint has no stops, and its encoder index repeats
+// every motor revolution = 360°/ratio of yaw): a switch closed while yaw > edge_rad, open otherwise.
+struct HomeFlagParams {
+  bool fitted = true;
+  double edge_rad = 0.0;
+};
+
 struct StopParams {
   double stiffness_nm_per_rad = 2.0e4;
   double damping_nm_s_per_rad = 20.0;
@@ -87,6 +94,7 @@ struct PlantParams {
   SupplyParams supply{};
   DriveParams drive{};
   EncoderParams encoder{};
+  HomeFlagParams yaw_home_flag{};
   std::array<double, kJointCount> initial_joint_rad{};  // yaw, pitch, roll at t = 0 (backlash centred)
   int period_us = 1000;
   int substeps = 20;

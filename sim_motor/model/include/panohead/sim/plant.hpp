@@ -95,6 +95,8 @@ class Plant {
   double period_s() const { return h_ * p_.substeps; }
   // Joint-side angle each gear output drives (yaw, pitch+roll, pitch−roll).
   std::array<double, kMotorCount> gear_input_angles_rad() const;
+  // Yaw home flag state (HomeFlagParams): closed while the true yaw is past the edge; false if not fitted.
+  bool yaw_home_flag_closed() const;
 
  private:
   PlantParams p_;

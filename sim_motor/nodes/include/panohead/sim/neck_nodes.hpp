@@ -30,7 +30,8 @@ struct StopContact {
   bool negative = false;
 };
 // The stop contacts a drive reports: those blocking its motor's positive / negative direction.
-StopContact stop_contact(const PlantState& s, int motor);
+// The yaw drive (no stops) reports its output's home flag as positive (Plant::yaw_home_flag_closed).
+StopContact stop_contact(const Plant& plant, int motor);
 
 class NeckNodes {
  public:
