@@ -83,7 +83,7 @@ struct HomingConfig {
   // half-range home flag (closed while yaw > edge; the yaw drive's stop_pos bit) is searched first:
   // its edge gives zero to well within half a motor revolution, then the nearest index refines it.
   double yaw_flag_edge_rad = 0.0;         // yaw angle of the flag edge
-  double yaw_flag_search_rad = 3.3;       // give up the flag search after this travel (> the full yaw range)
+  double yaw_flag_search_rad = 1.75;      // give up the flag search after this travel (100°: ≥ 90° + |edge|, bounds a stuck flag's excursion)
   double yaw_search_rad = 0.16;           // give up the index search after this travel
   std::int64_t yaw_index_count = 0;       // absolute count (mod counts_per_rev) of the index pulse
   // hard_stop: an unpowered head falls onto its pitch stop under gravity, so "parked" (power-on
