@@ -58,6 +58,14 @@ void write_video(const std::string& path, double fps, int frames, cv::Size size,
   for (int k = 0; k < frames; ++k) w.write(frame_image(k / every, size));
 }
 
+// A configuration reading the pair of videos every test writes: dir/cam1.avi and dir/cam3.avi.
+SourcesConfig video_pair(const TempDir& dir) {
+  SourcesConfig c;
+  c.cam1 = dir.file("cam1.avi");
+  c.cam3 = dir.file("cam3.avi");
+  return c;
+}
+
 struct Collected {
   std::vector<SourceFrame> frames;
   std::vector<std::string> log;
@@ -86,9 +94,7 @@ TEST(PerceptionSourcesVideo, TwoFilesAtTheSameRatePairEveryFrameWithTheFilesFram
   const cv::Size size(160, 120);
   write_video(dir.file("cam1.avi"), 6.0, 8, size);
   write_video(dir.file("cam3.avi"), 6.0, 8, size);
-  SourcesConfig c;
-  c.cam1 = dir.file("cam1.avi");
-  c.cam3 = dir.file("cam3.avi");
+  SourcesConfig c = video_pair(dir);
   const Collected got = drain(c);
   ASSERT_EQ(got.frames.size(), 8u) << joined(got.log);
   for (int k = 0; k < 8; ++k) {
@@ -109,9 +115,7 @@ TEST(PerceptionSourcesVideo, FasterCameraFramesWithoutPartnerAreCountedAndSkippe
   const cv::Size size(160, 120);
   write_video(dir.file("cam1.avi"), 6.0, 6, size);
   write_video(dir.file("cam3.avi"), 12.0, 12, size, 2);  // frame 2k shows k, frame 2k+1 repeats it
-  SourcesConfig c;
-  c.cam1 = dir.file("cam1.avi");
-  c.cam3 = dir.file("cam3.avi");
+  SourcesConfig c = video_pair(dir);
   c.pair_tolerance_ns = 40 * kMs;  // the odd cam3 frames are 83 ms from any cam1 frame
   std::int64_t fake_ns = 0;
   std::vector<std::string> log;
@@ -135,9 +139,7 @@ TEST(PerceptionSourcesVideo, ShorterFileLeavesTheLongerOnesTailMismatchedAndTheR
   const cv::Size size(160, 120);
   write_video(dir.file("cam1.avi"), 6.0, 8, size);
   write_video(dir.file("cam3.avi"), 6.0, 5, size);
-  SourcesConfig c;
-  c.cam1 = dir.file("cam1.avi");
-  c.cam3 = dir.file("cam3.avi");
+  SourcesConfig c = video_pair(dir);
   std::int64_t fake_ns = 0;
   std::vector<std::string> log;
   auto src = open_frame_source(c, [&](const std::string& m) { log.push_back(m); }, [&] { return fake_ns += 40 * kMs; });
@@ -153,9 +155,7 @@ TEST(PerceptionSourcesVideo, FilesArePlayedAtTheirOwnPace) {
   TempDir dir;
   write_video(dir.file("cam1.avi"), 10.0, 6, cv::Size(64, 48));
   write_video(dir.file("cam3.avi"), 10.0, 6, cv::Size(64, 48));
-  SourcesConfig c;
-  c.cam1 = dir.file("cam1.avi");
-  c.cam3 = dir.file("cam3.avi");
+  SourcesConfig c = video_pair(dir);
   auto src = open_frame_source(c, [](const std::string&) {}, monotonic_ns);
   const std::int64_t t0 = monotonic_ns();
   std::vector<std::int64_t> arrivals;
@@ -189,9 +189,7 @@ TEST(PerceptionSourcesVideo, CorruptFrameInAFileIsReportedAndSkippedNotACrash) {
     std::ofstream out(dir.file("cam3.avi"), std::ios::binary | std::ios::trunc);
     out << bytes;
   }
-  SourcesConfig c;
-  c.cam1 = dir.file("cam1.avi");
-  c.cam3 = dir.file("cam3.avi");
+  SourcesConfig c = video_pair(dir);
   std::int64_t fake_ns = 0;
   std::vector<std::string> log;
   auto src = open_frame_source(c, [&](const std::string& m) { log.push_back(m); }, [&] { return fake_ns += 40 * kMs; });
