@@ -66,6 +66,9 @@ stereo:
   refine_max_objects: 4              # [0, 100] only the nearest this many objects per frame are refined (time bound)
   surface_to_centre: 0.785           # [0, 2] centre = visible surface + this × half width behind (0: surface)
   direction: extent_centre           # centroid | extent_centre (centre of the object's vertical 3-D extent)
+  floor_z_m: -1.25                   # [-10, 0] m, or none; floor height in the neck base frame (installation: the
+                                     #   default robot's pivot is 1.25 m above the floor). extent_centre: an object
+                                     #   whose bottom the field of view cuts in both cameras stands on it
 
 tracking:
   gate_deg: 15.0                     # [0.5, 45] deg around the predicted direction

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <future>
 #include <numbers>
 #include <stdexcept>
@@ -110,6 +111,19 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
   if (dir == "centroid") c.direction = PipelineConfig::Direction::kCentroid;
   else if (dir == "extent_centre") c.direction = PipelineConfig::Direction::kExtentCentre;
   else st.fail("direction", "must be centroid or extent_centre, not '" + dir + "'");
+  // The floor's height is an installation parameter: base-frame z in m, or "none" (not known: no prior).
+  if (st.has("floor_z_m")) {
+    const std::string floor = st.text("floor_z_m");
+    if (floor == "none") {
+      c.floor_z_m.reset();
+    } else {
+      char* end = nullptr;
+      std::strtod(floor.c_str(), &end);
+      if (end == floor.c_str() || *end != '\0')
+        st.fail("floor_z_m", "must be a number in [-10, 0] (m, base frame) or none, got '" + floor + "'");
+      c.floor_z_m = st.number("floor_z_m", -10.0, 0.0);
+    }
+  }
   c.parallel = root.boolean("parallel_cameras", c.parallel);
   return c;
 }
@@ -288,8 +302,10 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
       const Eigen::Vector3d x_b = r_base_rig * o.point_m;
       double top_sum = 0.0, centre_sum = 0.0, height_sum = 0.0;
       int n_top = 0, n_full = 0;
+      bool bottom_cut_everywhere = true;
       for (std::size_t c = 0; c < 2; ++c) {
         const ElevationExtent e = region_elevation_extent(*mask[c], maps_[c].valid, *reg[c], spec_);
+        if (e.bottom_seen) bottom_cut_everywhere = false;
         if (!e.top_seen) continue;
         const Eigen::Vector3d view_b = r_base_rig * view[c];
         const double d_c = std::hypot(x_b.x() - view_b.x(), x_b.y() - view_b.y());
@@ -307,6 +323,15 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
       if (n_full > 0) {
         o.height_m = height_sum / n_full;
         o.point_m = r_base_rig.transpose() * Eigen::Vector3d(x_b.x(), x_b.y(), centre_sum / n_full);
+      } else if (n_top > 0 && bottom_cut_everywhere && config_.floor_z_m) {
+        // Floor prior: the field of view cuts the bottom in every camera (a near person's feet), so the
+        // object is taken to stand on the floor. Only here: a bottom edge seen above the floor (an arm,
+        // a ball, a person behind furniture) is the object's own, and the extent above applies. The
+        // floor is given about the neck pivot; top_z_m is about the rig origin, at R_BH·t_HR.
+        const Eigen::Matrix3d r_bh = r_base_rig * r_hr_.transpose();
+        const double floor_z = *config_.floor_z_m - (r_bh * rig_.mounting.translation_m).z();
+        if (*o.top_z_m > floor_z)
+          o.point_m = r_base_rig.transpose() * Eigen::Vector3d(x_b.x(), x_b.y(), 0.5 * (*o.top_z_m + floor_z));
       }
     }
     set_direction_from_point(o, rig_.f2());

@@ -1,11 +1,16 @@
 // The reported direction of a matched object (Pipeline::refine with direction = extent_centre): the
 // centre of its vertical extent, not the silhouette centroid, and the centroid where the field of
-// view cuts the object.
+// view cuts the object (or, where the field of view cuts its bottom only, the middle of its top and
+// the floor).
 #include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
 
 #include <cmath>
 #include <numbers>
+#include <string>
 
+#include "panohead/config.hpp"
 #include "panohead/perception/pipeline.hpp"
 
 namespace pp = panohead::perception;
@@ -83,6 +88,77 @@ TEST(PipelineDirection, ObjectCutByTheFieldOfViewKeepsItsCentroid) {
   std::vector<pp::StereoObject> objs{o};
   p.refine(objs, cv::Mat(), cv::Mat(), m1, m3, Eigen::Matrix3d::Identity());
   EXPECT_NEAR(objs[0].point_m.z(), rig.h_m + 0.05, 1e-12);
+}
+
+TEST(PipelineDirection, BottomCutByTheFieldOfViewStandsOnTheFloor) {
+  const pg::Rig rig = pg::default_rig();
+  auto c = extent_only();
+  c.floor_z_m = -1.25;  // base frame: the rig origin is mounting.translation_m (0.10 m) above the pivot
+  const double floor_rig_z = *c.floor_z_m - rig.mounting.translation_m.z();
+  const pp::Pipeline p(rig, c);
+  const auto& spec = p.panorama();
+  // A 1.7 m person standing on the floor 1.2 m away: its feet are below both cameras' panoramas.
+  const double x = 1.2 * std::cos(-30 * kDeg), y = 1.2 * std::sin(-30 * kDeg), z_top = floor_rig_z + 1.7;
+  cv::Mat m1, m3;
+  pp::StereoObject o;
+  o.r1 = draw(spec, rig.f1(), x, y, floor_rig_z, z_top, m1);
+  o.r3 = draw(spec, rig.f3(), x, y, floor_rig_z, z_top, m3);
+  ASSERT_EQ(cv::countNonZero(m1.row(spec.height_px - 1)), 5) << "the test object must be cut at the bottom";
+  ASSERT_EQ(cv::countNonZero(m3.row(spec.height_px - 1)), 5);
+  o.point_m = Eigen::Vector3d(x, y, floor_rig_z + 1.1);  // the visible part's centroid: too high
+  std::vector<pp::StereoObject> objs{o};
+  p.refine(objs, cv::Mat(), cv::Mat(), m1, m3, Eigen::Matrix3d::Identity());
+  const double centre_z = floor_rig_z + 0.85;
+  EXPECT_NEAR(objs[0].point_m.z(), centre_z, 0.01);  // the top edge: rows of 0.5° at 1.2 m, half of it
+  EXPECT_NEAR(objs[0].elevation_rad, std::atan2(centre_z - rig.h_m, 1.2), 0.3 * kDeg);
+  EXPECT_FALSE(objs[0].height_m) << "not seen whole: a remembered height still takes precedence";
+  ASSERT_TRUE(objs[0].top_z_m);
+  EXPECT_NEAR(*objs[0].top_z_m, z_top, 0.02);
+
+  // The same head yawed 40°: the floor is level, the rig's axes turn.
+  const Eigen::Matrix3d yaw = Eigen::AngleAxisd(40 * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  std::vector<pp::StereoObject> turned{o};
+  p.refine(turned, cv::Mat(), cv::Mat(), m1, m3, yaw);
+  EXPECT_NEAR(turned[0].point_m.z(), centre_z, 0.01);
+
+  // No floor configured: the centroid stays (the earlier behaviour).
+  c.floor_z_m.reset();
+  const pp::Pipeline no_floor(rig, c);
+  std::vector<pp::StereoObject> same{o};
+  no_floor.refine(same, cv::Mat(), cv::Mat(), m1, m3, Eigen::Matrix3d::Identity());
+  EXPECT_NEAR(same[0].point_m.z(), floor_rig_z + 1.1, 1e-12);
+
+  // Bottom cut in one camera only (3-omni's region ends above the panorama's last row): that camera's
+  // edges are the object's own, its extent centre is used, not the floor.
+  cv::Mat m3_short;
+  pp::StereoObject raised = o;
+  raised.r3 = draw(spec, rig.f3(), x, y, floor_rig_z + 0.6, z_top, m3_short);
+  std::vector<pp::StereoObject> one_cut{raised};
+  p.refine(one_cut, cv::Mat(), cv::Mat(), m1, m3_short, Eigen::Matrix3d::Identity());
+  EXPECT_NEAR(one_cut[0].point_m.z(), floor_rig_z + 0.6 + 0.55, 0.01);
+}
+
+TEST(PipelineDirection, FloorHeightIsReadFromTheStereoSection) {
+  namespace pc = panohead::config;
+  auto read = [](const std::string& yaml) {
+    const auto r = pc::Reader::from_string(yaml);
+    return pp::read_pipeline_config(r.root());
+  };
+  EXPECT_EQ(read("stereo: {direction: extent_centre}\n").floor_z_m, pp::PipelineConfig{}.floor_z_m);
+  EXPECT_DOUBLE_EQ(*read("stereo: {floor_z_m: -0.8}\n").floor_z_m, -0.8);
+  EXPECT_FALSE(read("stereo: {floor_z_m: none}\n").floor_z_m);
+  for (const std::string bad : {"abc", "-1.2m", "0.5", "-11", ".nan"}) {
+    try {
+      read("stereo: {floor_z_m: " + bad + "}\n");
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const pc::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("stereo.floor_z_m"), std::string::npos) << e.what();
+    }
+  }
+  // The default robot's configuration file and the built-in default (hil.eval's `vision_pc detect`
+  // runs without --config) give the same floor.
+  const auto file = pc::Reader::from_file(std::string(PANOHEAD_SOURCE_DIR) + "/config/vision_pc.yaml");
+  EXPECT_EQ(pp::read_pipeline_config(file.root()).floor_z_m, pp::PipelineConfig{}.floor_z_m);
 }
 
 TEST(PipelineDirection, BottomCutObjectTakesItsCentreFromTheRememberedHeight) {
