@@ -26,7 +26,7 @@ panohead_warnings(panohead_perception_commands)
 
 panohead_add_gtest(perception_test
   SOURCES tests/motion2d_test.cpp tests/segmentation_test.cpp tests/attention_test.cpp tests/ego_motion_test.cpp
-          tests/stereo_refine_test.cpp tests/tracker_test.cpp tests/pipeline_direction_test.cpp
+          tests/stereo_refine_test.cpp tests/tracker_test.cpp tests/pipeline_direction_test.cpp tests/times_csv_test.cpp
   LIBS panohead_perception)
 if(TARGET perception_test)
   target_compile_definitions(perception_test PRIVATE PANOHEAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

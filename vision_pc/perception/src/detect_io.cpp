@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -27,39 +28,73 @@ std::map<std::string, std::string> list_pngs(const std::string& dir) {
   return out;
 }
 
-std::string trim(const std::string& s) {
+std::string_view trim(std::string_view s) {
   const auto b = s.find_first_not_of(" \t\r");
   const auto e = s.find_last_not_of(" \t\r");
-  return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
+  return b == std::string_view::npos ? std::string_view() : s.substr(b, e - b + 1);
 }
 }  // namespace
+
+TimesLine parse_times_line(std::string_view line) {
+  TimesLine r;
+  const std::string_view text = trim(line);
+  if (text.empty()) {
+    r.kind = TimesLine::Kind::kBlank;
+    return r;
+  }
+  if (text == "frame,stamp_s") {
+    r.kind = TimesLine::Kind::kHeader;
+    return r;
+  }
+  const auto comma = text.find(',');
+  if (comma == std::string_view::npos) {
+    r.error = "expected 'frame,stamp_s'";
+    return r;
+  }
+  std::string name(trim(text.substr(0, comma)));
+  const std::string stamp(trim(text.substr(comma + 1)));
+  if (name.empty()) {
+    r.error = "empty frame name";
+    return r;
+  }
+  // strtod, as std::stod did in both callers before; the whole field must be the number.
+  char* end = nullptr;
+  const double s = stamp.empty() ? NAN : std::strtod(stamp.c_str(), &end);
+  if (stamp.empty() || end != stamp.c_str() + stamp.size() || !std::isfinite(s)) {
+    r.error = "stamp '" + stamp + "' is not a number";
+    return r;
+  }
+  if (s < 0.0) {
+    r.error = "stamp '" + stamp + "' is negative";
+    return r;
+  }
+  if (s * 1e9 >= 9.2e18) {  // beyond std::int64_t nanoseconds (≈ 292 years)
+    r.error = "stamp '" + stamp + "' is out of range";
+    return r;
+  }
+  if (fs::path(name).extension() == ".png") name = fs::path(name).stem().string();
+  r.kind = TimesLine::Kind::kEntry;
+  r.name = std::move(name);
+  r.stamp_ns = static_cast<std::int64_t>(std::llround(s * 1e9));
+  return r;
+}
 
 std::map<std::string, std::int64_t> read_times_csv(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot open");
   std::string line;
-  if (!std::getline(in, line) || trim(line) != "frame,stamp_s")
+  if (!std::getline(in, line) || parse_times_line(line).kind != TimesLine::Kind::kHeader)
     throw std::runtime_error(path + ": line 1: expected header 'frame,stamp_s'");
   std::map<std::string, std::int64_t> out;
   int n = 1;
   while (std::getline(in, line)) {
     ++n;
-    if (trim(line).empty()) continue;
-    const auto comma = line.find(',');
-    if (comma == std::string::npos) throw std::runtime_error(path + ": line " + std::to_string(n) + ": expected 'frame,stamp_s'");
-    std::string name = trim(line.substr(0, comma));
-    const std::string stamp = trim(line.substr(comma + 1));
-    std::size_t used = 0;
-    double s = 0;
-    try {
-      s = std::stod(stamp, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != stamp.size() || !std::isfinite(s))
-      throw std::runtime_error(path + ": line " + std::to_string(n) + ": stamp '" + stamp + "' is not a number");
-    if (fs::path(name).extension() == ".png") name = fs::path(name).stem().string();
-    out[name] = static_cast<std::int64_t>(std::llround(s * 1e9));
+    const TimesLine t = parse_times_line(line);
+    if (t.kind == TimesLine::Kind::kBlank) continue;
+    if (t.kind != TimesLine::Kind::kEntry)
+      throw std::runtime_error(path + ": line " + std::to_string(n) + ": " +
+                               (t.kind == TimesLine::Kind::kHeader ? std::string("header repeated") : t.error));
+    out[t.name] = t.stamp_ns;
   }
   return out;
 }

@@ -96,27 +96,17 @@ class SpoolSource final : public FrameSource {
       std::string line = chunk.substr(start, nl - start);
       if (!line.empty() && line.back() == '\r') line.pop_back();
       ++line_no_;
+      const TimesLine t = parse_times_line(line);
       if (line_no_ == 1) {
-        if (line != "frame,stamp_s") log_("spool: " + path + " line 1: expected header 'frame,stamp_s', got '" + line + "'");
+        if (t.kind != TimesLine::Kind::kHeader) log_("spool: " + path + " line 1: expected header 'frame,stamp_s', got '" + line + "'");
         continue;
       }
-      const auto comma = line.find(',');
-      double stamp_s = NAN;
-      if (comma != std::string::npos) {
-        try {
-          std::size_t used = 0;
-          stamp_s = std::stod(line.substr(comma + 1), &used);
-          if (used != line.size() - comma - 1) stamp_s = NAN;
-        } catch (const std::exception&) {
-          stamp_s = NAN;
-        }
-      }
-      if (comma == std::string::npos || comma == 0 || !std::isfinite(stamp_s) || stamp_s < 0) {
-        log_("spool: " + path + " line " + std::to_string(line_no_) + ": malformed '" + line + "', skipped");
+      if (t.kind != TimesLine::Kind::kEntry) {
+        const std::string why = t.kind == TimesLine::Kind::kBlank ? "blank" : t.kind == TimesLine::Kind::kHeader ? "header repeated" : t.error;
+        log_("spool: " + path + " line " + std::to_string(line_no_) + ": malformed '" + line + "' (" + why + "), skipped");
         continue;
       }
-      const std::string name = line.substr(0, comma);
-      pending_.push_back({name, dir_ + "/cam1/" + name + ".png", dir_ + "/cam3/" + name + ".png", std::llround(stamp_s * 1e9)});
+      pending_.push_back({t.name, dir_ + "/cam1/" + t.name + ".png", dir_ + "/cam3/" + t.name + ".png", t.stamp_ns});
     }
     offset_ += start;  // a partial last line is read again next time
   }

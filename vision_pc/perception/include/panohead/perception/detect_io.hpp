@@ -6,6 +6,7 @@
 #include <optional>
 #include <ostream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "panohead/perception/pipeline.hpp"
@@ -29,7 +30,20 @@ struct SequencePlan {
 // directory cannot be read or a times.csv is malformed (naming file and line).
 SequencePlan plan_sequence(const std::string& dir1, const std::string& dir3, double default_fps = 6.0);
 
-// Reads `frame,stamp_s` into name → stamp_ns ("frame" may be the file stem or the file name).
+// One line of a `times.csv` (`frame,stamp_s`, docs/render.md), the one parser of read_times_csv and
+// the spool source: the frame's name (file stem; a ".png" suffix is dropped) and its stamp, or why the
+// line is not an entry. Fields are trimmed of spaces, tabs and a CR; the stamp must be the whole field,
+// a finite number of seconds ≥ 0 (and within the int64 nanosecond range); the name must not be empty.
+struct TimesLine {
+  enum class Kind { kEntry, kHeader, kBlank, kBad } kind = Kind::kBad;
+  std::string name;        // kEntry
+  std::int64_t stamp_ns = 0;  // kEntry
+  std::string error;       // kBad: why, e.g. "stamp '0.5s' is not a number"
+};
+TimesLine parse_times_line(std::string_view line);
+
+// Reads `frame,stamp_s` into name → stamp_ns ("frame" may be the file stem or the file name). Blank
+// lines are skipped; a missing header or any bad line throws std::runtime_error naming file and line.
 std::map<std::string, std::int64_t> read_times_csv(const std::string& path);
 
 // One JSON object (no newline): {"frame", "objects": [...], "target"} as in the CLI contract.
