@@ -55,7 +55,7 @@ gaze:                        # roll = k_roll · elevation · nearness(disparity)
 homing:
   speed_deg_s: 17.2          # [0.1, 57] search ramp speed
   yaw_flag_edge_deg: 0.0     # [-80, 80] yaw of the half-range home flag's edge (flag closed while yaw > edge; the yaw drive's stop_pos bit)
-  yaw_flag_search_deg: 100   # [1, 400] give up the flag search after this travel; the search always heads for the edge, so 90° + |edge| finds it from anywhere in ±90°, and a stuck flag (yaw has no stops) moves the head at most this far
+  yaw_flag_search_deg: 100   # [1, 400], >= 90 + |yaw_flag_edge_deg| (checked on load) give up the flag search after this travel; the search always heads for the edge, so 90° + |edge| finds it from anywhere in ±90°, and a stuck flag (yaw has no stops) moves the head at most this far
   yaw_search_deg: 9.2        # [0.1, 360] then give up the index search after this travel (> one motor revolution)
   yaw_index_count: 0         # [0, 1048576] absolute count (mod counts_per_rev) of the yaw index pulse
   pitch_roll: hard_stop      # hard_stop (current-limited search of the + stops) | parked (power-on position is zero)

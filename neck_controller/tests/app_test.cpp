@@ -52,6 +52,27 @@ TEST(AppConfig, ErrorsNameTheKeyAndLine) {
   EXPECT_EQ(error_of("control:\n  clock: lockstep\n"), "no error");
 }
 
+TEST(AppConfig, YawFlagSearchMustReachTheEdgeFromAnywhereInTheYawRange) {
+  auto error_of = [](const std::string& yaml) {
+    try {
+      load_config_text(yaml, "t.yaml");
+    } catch (const config::ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  // The edge moved to 20° with the shipped 100° search: 110° are needed from -90°.
+  const std::string moved = error_of("homing:\n  yaw_flag_edge_deg: 20\n  yaw_flag_search_deg: 100\n");
+  EXPECT_NE(moved.find("t.yaml: key 'homing.yaw_flag_search_deg' (line 3)"), std::string::npos) << moved;
+  EXPECT_NE(moved.find("homing.yaw_flag_edge_deg"), std::string::npos) << moved;
+  EXPECT_NE(moved.find("= 110 deg"), std::string::npos) << moved;
+  EXPECT_NE(error_of("homing:\n  yaw_flag_edge_deg: -20\n").find("homing.yaw_flag_search_deg"), std::string::npos)
+      << "the built-in 100° search with the edge at -20°";
+  EXPECT_NE(error_of("homing:\n  yaw_flag_search_deg: 89.5\n").find("= 90 deg"), std::string::npos);
+  EXPECT_EQ(error_of("homing:\n  yaw_flag_edge_deg: 20\n  yaw_flag_search_deg: 110\n"), "no error");
+  EXPECT_EQ(error_of("homing:\n  yaw_flag_edge_deg: -10\n"), "no error");
+}
+
 TEST(Handoff, SpscQueueIsFifoAndBounded) {
   SpscQueue<int, 4> q;
   for (int i = 0; i < 4; ++i) EXPECT_TRUE(q.push(i));

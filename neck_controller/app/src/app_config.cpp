@@ -1,6 +1,7 @@
 #include "panohead/neck/app_config.hpp"
 
 #include <cmath>
+#include <cstdio>
 
 #include "panohead/config.hpp"
 
@@ -100,8 +101,22 @@ NeckConfig load(config::Reader& reader) {
 
   const Section home = root.section("homing");
   c.homing.speed_rad_s = deg_to_rad(home.number("speed_deg_s", 0.1, 57.0, rad_to_deg(d.homing.speed_rad_s)));
-  c.homing.yaw_flag_edge_rad = deg_to_rad(home.number("yaw_flag_edge_deg", -80.0, 80.0, rad_to_deg(d.homing.yaw_flag_edge_rad)));
-  c.homing.yaw_flag_search_rad = deg_to_rad(home.number("yaw_flag_search_deg", 1.0, 400.0, rad_to_deg(d.homing.yaw_flag_search_rad)));
+  const double flag_edge_deg = home.number("yaw_flag_edge_deg", -80.0, 80.0, rad_to_deg(d.homing.yaw_flag_edge_rad));
+  const double flag_search_deg = home.number("yaw_flag_search_deg", 1.0, 400.0, rad_to_deg(d.homing.yaw_flag_search_rad));
+  // The flag search heads for the edge from wherever yaw was at power-on (it has no stop; ±90° is the
+  // widest yaw range): from the far end that is 90° + |edge| of travel, so a shorter search would
+  // fault homing_failed on a head that is only far from its flag's edge.
+  constexpr double kYawStartMaxDeg = 90.0;
+  if (flag_search_deg < kYawStartMaxDeg + std::fabs(flag_edge_deg)) {
+    char reason[200];
+    std::snprintf(reason, sizeof reason,
+                  "must be >= 90 + |homing.yaw_flag_edge_deg| = %g deg (the search heads for the edge from anywhere in "
+                  "+-90 deg of yaw), got %g",
+                  kYawStartMaxDeg + std::fabs(flag_edge_deg), flag_search_deg);
+    home.fail("yaw_flag_search_deg", reason);
+  }
+  c.homing.yaw_flag_edge_rad = deg_to_rad(flag_edge_deg);
+  c.homing.yaw_flag_search_rad = deg_to_rad(flag_search_deg);
   c.homing.yaw_search_rad = deg_to_rad(home.number("yaw_search_deg", 0.1, 360.0, rad_to_deg(d.homing.yaw_search_rad)));
   c.homing.yaw_index_count = home.integer("yaw_index_count", 0, 1 << 20, 0);
   c.homing.pitch_roll =
