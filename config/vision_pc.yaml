@@ -69,6 +69,10 @@ stereo:
   floor_z_m: -1.25                   # [-10, 0] m, or none; floor height in the neck base frame (installation: the
                                      #   default robot's pivot is 1.25 m above the floor). extent_centre: an object
                                      #   whose bottom the field of view cuts in both cameras stands on it
+  hidden_bottom_share: 0.25          # [0, 0.9] extent_centre: a track seen whole, later seen shorter by more than this
+                                     #   share with its top in place, has its bottom hidden (furniture in front): centre =
+                                     #   top − half the remembered height (0: off)
+  hidden_bottom_top_tolerance_m: 0.1 # [0, 1] m; "top in place": within this of its top when last seen whole
 
 tracking:
   gate_deg: 15.0                     # [0.5, 45] deg around the predicted direction

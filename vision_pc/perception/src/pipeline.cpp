@@ -111,6 +111,8 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
   if (dir == "centroid") c.direction = PipelineConfig::Direction::kCentroid;
   else if (dir == "extent_centre") c.direction = PipelineConfig::Direction::kExtentCentre;
   else st.fail("direction", "must be centroid or extent_centre, not '" + dir + "'");
+  c.hidden_bottom.height_share = st.number("hidden_bottom_share", 0.0, 0.9, c.hidden_bottom.height_share);
+  c.hidden_bottom.top_tolerance_m = st.number("hidden_bottom_top_tolerance_m", 0.0, 1.0, c.hidden_bottom.top_tolerance_m);
   // The floor's height is an installation parameter: base-frame z in m, or "none" (not known: no prior).
   if (st.has("floor_z_m")) {
     const std::string floor = st.text("floor_z_m");
@@ -236,24 +238,32 @@ void set_direction_from_point(StereoObject& o, const Eigen::Vector3d& f2) {
   o.elevation_rad = std::atan2(v.z(), o.depth_m);
 }
 
-void apply_remembered_heights(std::unordered_map<int, double>& heights_m, FrameResult& res,
-                              const Eigen::Matrix3d& r_base_rig, const Eigen::Vector3d& f2) {
+void apply_remembered_heights(std::unordered_map<int, RememberedExtent>& memory, FrameResult& res,
+                              const Eigen::Matrix3d& r_base_rig, double rig_origin_z_m, const Eigen::Vector3d& f2,
+                              const HiddenBottomRule& hidden) {
   for (auto& t : res.tracks) {
     if (t.observation < 0 || static_cast<std::size_t>(t.observation) >= res.detections.size()) continue;
     auto& d = res.detections[static_cast<std::size_t>(t.observation)];
+    const auto h = memory.find(t.id);
     if (d.height_m) {
-      heights_m[t.id] = *d.height_m;
-      continue;
+      // Both edges seen. Shorter than remembered with its top where it was: the bottom edge is that
+      // of something in front (furniture), not the object's; else this is the extent to remember.
+      const bool bottom_hidden = h != memory.end() && d.top_z_m && hidden.height_share > 0.0 &&
+                                 *d.height_m < (1.0 - hidden.height_share) * h->second.height_m &&
+                                 std::fabs(*d.top_z_m + rig_origin_z_m - h->second.top_z_m) <= hidden.top_tolerance_m;
+      if (!bottom_hidden) {
+        memory[t.id] = {*d.height_m, d.top_z_m.value_or(0.0) + rig_origin_z_m};
+        continue;
+      }
     }
-    const auto h = heights_m.find(t.id);
-    if (!d.top_z_m || h == heights_m.end()) continue;
+    if (!d.top_z_m || h == memory.end()) continue;
     Eigen::Vector3d x_b = r_base_rig * d.point_m;
-    x_b.z() = *d.top_z_m - 0.5 * h->second;
+    x_b.z() = *d.top_z_m - 0.5 * h->second.height_m;
     d.point_m = r_base_rig.transpose() * x_b;
     set_direction_from_point(d, f2);
     t.azimuth_rad = d.azimuth_rad, t.elevation_rad = d.elevation_rad, t.depth_m = d.depth_m;
   }
-  std::erase_if(heights_m, [&](const auto& kv) {
+  std::erase_if(memory, [&](const auto& kv) {
     return std::none_of(res.tracks.begin(), res.tracks.end(), [&](const Track& t) { return t.id == kv.first; });
   });
 }
@@ -416,7 +426,7 @@ FrameResult Pipeline::process(const cv::Mat& bgr1, const cv::Mat& bgr3, std::int
   }
   res.tracks = tracker_.update(obs, stamp_ns);
   if (config_.direction == PipelineConfig::Direction::kExtentCentre)
-    apply_remembered_heights(heights_m_, res, r_br, rig_.f2());
+    apply_remembered_heights(extents_, res, r_br, (r_bh * rig_.mounting.translation_m).z(), rig_.f2(), config_.hidden_bottom);
   std::vector<AttentionCandidate> cands;
   cands.reserve(res.tracks.size());
   for (const auto& t : res.tracks) cands.push_back({t.id, t.depth_m, t.speed_rad_s, t.moving});

@@ -158,12 +158,16 @@ TEST(PipelineDirection, FloorHeightIsReadFromTheStereoSection) {
   // The default robot's configuration file and the built-in default (hil.eval's `vision_pc detect`
   // runs without --config) give the same floor.
   const auto file = pc::Reader::from_file(std::string(PANOHEAD_SOURCE_DIR) + "/config/vision_pc.yaml");
-  EXPECT_EQ(pp::read_pipeline_config(file.root()).floor_z_m, pp::PipelineConfig{}.floor_z_m);
+  const pp::PipelineConfig shipped = pp::read_pipeline_config(file.root()), built_in;
+  EXPECT_EQ(shipped.floor_z_m, built_in.floor_z_m);
+  EXPECT_EQ(shipped.hidden_bottom.height_share, built_in.hidden_bottom.height_share);
+  EXPECT_EQ(shipped.hidden_bottom.top_tolerance_m, built_in.hidden_bottom.top_tolerance_m);
 }
 
 TEST(PipelineDirection, BottomCutObjectTakesItsCentreFromTheRememberedHeight) {
   const Eigen::Vector3d f2(0, 0, 0.07);
-  std::unordered_map<int, double> heights;
+  const pp::HiddenBottomRule hidden;
+  std::unordered_map<int, pp::RememberedExtent> memory;
   // Frame 1: track 4 seen whole, 1.7 m tall.
   pp::FrameResult whole;
   pp::StereoObject seen;
@@ -175,8 +179,10 @@ TEST(PipelineDirection, BottomCutObjectTakesItsCentreFromTheRememberedHeight) {
   t.id = 4;
   t.observation = 0;
   whole.tracks = {t};
-  pp::apply_remembered_heights(heights, whole, Eigen::Matrix3d::Identity(), f2);
-  ASSERT_EQ(heights.count(4), 1u);
+  pp::apply_remembered_heights(memory, whole, Eigen::Matrix3d::Identity(), 0.1, f2, hidden);
+  ASSERT_EQ(memory.count(4), 1u);
+  EXPECT_DOUBLE_EQ(memory[4].height_m, 1.7);
+  EXPECT_DOUBLE_EQ(memory[4].top_z_m, 0.65) << "about the neck pivot: the rig origin is 0.1 m above it";
   EXPECT_NEAR(whole.detections[0].point_m.z(), -0.3, 1e-12) << "seen whole: left as it is";
   // Frame 2: nearer, feet cut: only the top (0.56) is known; the centroid put the point at z = 0.
   pp::FrameResult cut;
@@ -185,7 +191,7 @@ TEST(PipelineDirection, BottomCutObjectTakesItsCentreFromTheRememberedHeight) {
   top_only.top_z_m = 0.56;
   cut.detections = {top_only};
   cut.tracks = {t};
-  pp::apply_remembered_heights(heights, cut, Eigen::Matrix3d::Identity(), f2);
+  pp::apply_remembered_heights(memory, cut, Eigen::Matrix3d::Identity(), 0.1, f2, hidden);
   EXPECT_NEAR(cut.detections[0].point_m.z(), 0.56 - 0.85, 1e-12);
   EXPECT_NEAR(cut.tracks[0].elevation_rad, std::atan2(0.56 - 0.85 - f2.z(), std::hypot(1.5, 0.5)), 1e-12);
   EXPECT_NEAR(cut.tracks[0].azimuth_rad, std::atan2(0.5, 1.5), 1e-12);
@@ -193,7 +199,49 @@ TEST(PipelineDirection, BottomCutObjectTakesItsCentreFromTheRememberedHeight) {
   pp::FrameResult other = cut;
   other.detections[0].point_m = Eigen::Vector3d(1.5, 0.5, 0.0);
   other.tracks[0].id = 9;
-  pp::apply_remembered_heights(heights, other, Eigen::Matrix3d::Identity(), f2);
+  pp::apply_remembered_heights(memory, other, Eigen::Matrix3d::Identity(), 0.1, f2, hidden);
   EXPECT_NEAR(other.detections[0].point_m.z(), 0.0, 1e-12);
-  EXPECT_EQ(heights.count(4), 0u);
+  EXPECT_EQ(memory.count(4), 0u);
+}
+
+TEST(PipelineDirection, HiddenBottomTakesItsCentreFromTheRememberedHeight) {
+  const Eigen::Vector3d f2(0, 0, 0.07);
+  const pp::HiddenBottomRule hidden{.height_share = 0.25, .top_tolerance_m = 0.1};
+  std::unordered_map<int, pp::RememberedExtent> memory;
+  pp::Track t;
+  t.id = 7;
+  t.observation = 0;
+  auto frame = [&](double top_z_m, double height_m) {
+    pp::FrameResult r;
+    pp::StereoObject o;
+    o.top_z_m = top_z_m;
+    o.height_m = height_m;
+    o.point_m = Eigen::Vector3d(3.0, -1.0, top_z_m - 0.5 * height_m);  // the visible part's extent centre
+    r.detections = {o};
+    r.tracks = {t};
+    pp::apply_remembered_heights(memory, r, Eigen::Matrix3d::Identity(), 0.1, f2, hidden);
+    return r.detections[0].point_m.z();
+  };
+  EXPECT_NEAR(frame(0.30, 1.65), 0.30 - 0.825, 1e-12) << "seen whole";
+  // The legs go behind a sofa: the bottom edge seen is the sofa's (0.85 m visible), the top stays.
+  EXPECT_NEAR(frame(0.32, 0.85), 0.32 - 0.825, 1e-12);
+  EXPECT_DOUBLE_EQ(memory[7].height_m, 1.65) << "a hidden bottom is not remembered";
+  // Shorter by less than the share: measured, remembered.
+  EXPECT_NEAR(frame(0.30, 1.40), 0.30 - 0.70, 1e-12);
+  EXPECT_DOUBLE_EQ(memory[7].height_m, 1.40);
+  // Shorter with the top lower too (sitting down, crouching): the object changed, measured.
+  EXPECT_NEAR(frame(-0.05, 0.95), -0.05 - 0.475, 1e-12);
+  EXPECT_DOUBLE_EQ(memory[7].height_m, 0.95);
+  // The rule off: measured.
+  memory.clear();
+  const pp::HiddenBottomRule off{.height_share = 0.0, .top_tolerance_m = 0.1};
+  pp::FrameResult r;
+  pp::StereoObject o;
+  o.top_z_m = 0.3, o.height_m = 1.65, o.point_m = Eigen::Vector3d(3.0, -1.0, 0.3 - 0.825);
+  r.detections = {o};
+  r.tracks = {t};
+  pp::apply_remembered_heights(memory, r, Eigen::Matrix3d::Identity(), 0.1, f2, off);
+  r.detections[0].height_m = 0.85, r.detections[0].point_m.z() = 0.3 - 0.425;
+  pp::apply_remembered_heights(memory, r, Eigen::Matrix3d::Identity(), 0.1, f2, off);
+  EXPECT_NEAR(r.detections[0].point_m.z(), 0.3 - 0.425, 1e-12);
 }

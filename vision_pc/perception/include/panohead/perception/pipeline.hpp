@@ -40,6 +40,15 @@ struct MatchConfig {
   double max_depth_m = 10.0;
 };
 
+// A track seen whole remembers its object's height; later, seen with both edges but shorter than
+// (1 − height_share) × that height while its top is within top_tolerance_m of where it was, its bottom
+// is taken as hidden (furniture in front: the edge seen is the occluder's) and its centre is its top
+// minus half the remembered height (height_share 0: off).
+struct HiddenBottomRule {
+  double height_share = 0.25;
+  double top_tolerance_m = 0.1;
+};
+
 struct PipelineConfig {
   int panorama_width_px = 720;          // columns over 360°
   double panorama_step_deg = 0.5;       // elevation step (rows) — square pixels with 720 columns
@@ -65,6 +74,7 @@ struct PipelineConfig {
   // stand on it: centre = middle of its top and the floor (unless its track remembers its height).
   // Default: the default robot, neck pivot 1.25 m above the floor (hil/scenarios/_room.yaml, docs/render.md).
   std::optional<double> floor_z_m = -1.25;
+  HiddenBottomRule hidden_bottom;
   bool parallel = true;                 // both cameras on two threads
   // Which segmentation feeds matching: ours, or OpenCV MOG2 on the same panoramas (the baseline).
   enum class Segmenter { kEgoMotion, kMog2 } segmenter = Segmenter::kEgoMotion;
@@ -106,12 +116,21 @@ struct FrameResult {
 // (α, ε, depth) of o.point_m seen from F2.
 void set_direction_from_point(StereoObject& o, const Eigen::Vector3d& f2);
 
-// An object whose bottom the field of view cuts (a near person's feet) but whose top is seen: its
-// centre is its top minus half the height its track had when last seen whole (heights_m: track id →
-// height, updated from the detections seen whole, pruned to the live tracks). Applied to the frame's
-// detections and output tracks; the tracker itself keeps the uncorrected direction.
-void apply_remembered_heights(std::unordered_map<int, double>& heights_m, FrameResult& res,
-                              const Eigen::Matrix3d& r_base_rig, const Eigen::Vector3d& f2);
+// What a track remembers of its object from the last frame it was seen whole (both edges): its
+// vertical extent and the height of its top (base frame z about the neck pivot).
+struct RememberedExtent {
+  double height_m = 0.0, top_z_m = 0.0;
+};
+
+// An object whose bottom the field of view cuts (a near person's feet) but whose top is seen, or whose
+// bottom is hidden (HiddenBottomRule): its centre is its top minus half the height its track had when
+// last seen whole (memory: track id → extent, updated from the detections seen whole, pruned to the
+// live tracks). Applied to the frame's detections and output tracks; the tracker itself keeps the
+// uncorrected direction. rig_origin_z_m: the rig origin's base-frame z (R_BH·t_HR), as top_z_m is
+// about the rig origin.
+void apply_remembered_heights(std::unordered_map<int, RememberedExtent>& memory, FrameResult& res,
+                              const Eigen::Matrix3d& r_base_rig, double rig_origin_z_m, const Eigen::Vector3d& f2,
+                              const HiddenBottomRule& hidden);
 
 class Pipeline {
  public:
@@ -149,7 +168,7 @@ class Pipeline {
   std::array<cv::Mat, 2> pano_;
   StereoRefiner refiner_;
   Tracker tracker_;
-  std::unordered_map<int, double> heights_m_;  // track id → vertical extent when last seen whole
+  std::unordered_map<int, RememberedExtent> extents_;  // track id → its extent when last seen whole
   AttentionState attention_;
 };
 
