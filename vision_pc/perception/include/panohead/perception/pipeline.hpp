@@ -67,7 +67,8 @@ struct PipelineConfig {
   // Which point of an object is reported: its regions' centroid rays, or the centre of its vertical
   // (base-frame z) 3-D extent (top and bottom edges of both regions at the object's depth; where the
   // field of view cuts the bottom, the top minus half the height its track had when seen whole, else
-  // the middle of the top and the floor (floor_z_m); else the centroid) — a person's silhouette centroid lies 2–6° above its centre (perfect masks, 1.7–3 m).
+  // the middle of the top and the floor (floor_z_m); else the centroid) — a person's silhouette
+  // centroid lies 2–6° above its centre (perfect masks, 1.7–3 m).
   enum class Direction { kCentroid, kExtentCentre } direction = Direction::kExtentCentre;
   // Height of the floor in the neck base frame (installation; nothing: not known). With extent_centre,
   // an object whose top is seen but whose bottom the field of view cuts in every camera is taken to
