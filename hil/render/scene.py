@@ -559,7 +559,45 @@ def load_scenario(path: str | Path, rig: Rig | None = None) -> Scenario:
                   ambient=ambient, ambient_schedule=amb_sched, objects=objects)
     for f in range(frames):   # evaluate every scripted head pose once: fail now, not mid-render
         check_head_limits(head(sc.stamp_s(f)), f"{path}: 'head' at frame {f}")
+    check_inside_room(sc)
     return sc
+
+
+def _part_points(part: Part, R: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Points whose bounding box is the part's (base frame, m): corners, or axis ends ± radius."""
+    Rp, c = R @ part.offset_R, p + R @ part.offset_p
+    if part.type in (native.BOX, native.QUAD):
+        sz = part.size[2] if part.type == native.BOX else 0.0
+        corners = np.array([[x, y, z] for x in (-part.size[0], part.size[0]) for y in (-part.size[1], part.size[1])
+                            for z in (-sz, sz)])
+        return c + corners @ Rp.T
+    radius = part.size[0]
+    ends = [c] if part.type == native.SPHERE else [c - Rp[:, 2] * part.size[1], c + Rp[:, 2] * part.size[1]]
+    return np.array([e + s * radius * ax for e in ends for ax in np.eye(3) for s in (-1, 1)])
+
+
+def check_inside_room(sc: Scenario, tolerance_m: float = 0.01) -> None:
+    """Every object that moves stays inside the room's walls, floor and ceiling at every frame.
+
+    The renderer would draw a mover passing through a wall (the ground truth still scoring it where
+    no camera can see it): refuse the scenario instead. A static object may be built into a wall
+    (the room's sofa is); a mover may graze one within tolerance_m."""
+    lo, hi = sc.room_center - sc.room_half - tolerance_m, sc.room_center + sc.room_half + tolerance_m
+    for o in sc.objects:
+        poses = [o.pose(sc.stamp_s(f)) for f in range(sc.frames)]
+        if all(np.array_equal(R, poses[0][0]) and np.array_equal(p, poses[0][1]) for R, p in poses):
+            continue
+        for frame, (R, p) in enumerate(poses):
+            for part in o.parts:
+                pts = _part_points(part, R, p)
+                for axis, name in enumerate(("x", "y", "z")):
+                    v_lo, v_hi = pts[:, axis].min(), pts[:, axis].max()
+                    if v_lo < lo[axis] or v_hi > hi[axis]:
+                        bad = v_lo if v_lo < lo[axis] else v_hi
+                        raise ScenarioError(
+                            f"{sc.path}: object '{o.name}' (id {o.id}) leaves the room at frame {frame} "
+                            f"(t = {sc.stamp_s(frame):.2f} s): {name} = {bad:.3f} m is outside the room's "
+                            f"[{lo[axis] + tolerance_m:.3f}, {hi[axis] - tolerance_m:.3f}] m")
 
 
 # ---- the world at one instant ----------------------------------------------------------------

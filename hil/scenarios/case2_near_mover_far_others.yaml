@@ -12,7 +12,9 @@ objects:
   - id: 21
     name: far_person_a
     shape: {type: person, height_m: 1.8, radius_m: 0.21, material: shirt_green}
-    motion: {type: circle, center_m: [0, 0, -0.35], radius_m: 3.2, period_s: 40.0, phase_deg: 120}
+    # 75 -> 129 deg of its circle in 6 s (was 120 -> 174: it walked through the x = -3 m wall from
+    # t = 3.5 s, scored where no camera could see it; the loader now refuses movers leaving the room)
+    motion: {type: circle, center_m: [0, 0, -0.35], radius_m: 3.2, period_s: 40.0, phase_deg: 75}
   - id: 22
     name: far_person_b
     shape: {type: person, height_m: 1.65, radius_m: 0.2, material: shirt_yellow}

@@ -126,6 +126,8 @@ BASE = f"base: {SCEN / '_room.yaml'}\nname: t\nframes: 3\n"
      r"'objects\[5\]\.id' 2 is used twice"),
     ("objects: [{id: 30, name: x, shape: {type: sphere, radius_m: 0.1, material: ball}, motion: {type: waypoints, times_s: [0, 0], positions_m: [[1, 0, 0], [2, 0, 0]]}}]\n",
      r"times_s' must be strictly increasing"),
+    ("objects: [{id: 33, name: walker, shape: {type: sphere, radius_m: 0.2, material: ball}, motion: {type: waypoints, times_s: [0, 0.4], positions_m: [[3, 0, 0], [4.5, 0, 0]]}}]\n",
+     r"object 'walker' \(id 33\) leaves the room at frame 2 \(t = 0.33 s\): x = 4\.\d+ m is outside the room's \[-3.000, 4.000\] m"),
 ])
 def test_bad_scenarios_name_file_and_key(tmp_path, extra, message):
     p = _write(tmp_path, BASE + extra)
