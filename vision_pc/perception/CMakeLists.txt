@@ -5,6 +5,7 @@ add_library(panohead_perception
   src/ego_motion.cpp
   src/panorama.cpp
   src/segmentation.cpp
+  src/stack_carry.cpp
   src/attention.cpp
   src/tracker.cpp
   src/pipeline.cpp
@@ -13,6 +14,12 @@ add_library(panohead_perception
 target_include_directories(panohead_perception PUBLIC include)
 target_link_libraries(panohead_perception PUBLIC panohead_geometry panohead_config ${OpenCV_LIBS} Eigen3::Eigen Threads::Threads)
 panohead_warnings(panohead_perception)
+# The per-pixel passes (panorama block average, stack carry, background median network, Motion2D's
+# normal equations) are loops GCC vectorises and unrolls fully only at -O3, and RelWithDebInfo (the
+# `release` preset, CI, the README's build) is -O2: the -O2 library cost ≈ 1.3× the CPU time per frame
+# pair (bench_perception, docs/perception.md "Speed"). Output bit-identical to -O2 (no -ffast-math, no
+# -march: the deployed boards differ, and the baseline ISA has no FMA to contract into).
+target_compile_options(panohead_perception PRIVATE $<$<AND:$<CONFIG:RelWithDebInfo>,$<CXX_COMPILER_ID:GNU,Clang>>:-O3>)
 
 # Frame sources of `run` (I/O: spool, PNG directories, OpenCV VideoCapture) and the pure stamp pairer.
 add_library(panohead_perception_sources src/frame_pairing.cpp src/sources.cpp)
@@ -25,7 +32,7 @@ target_link_libraries(panohead_perception_commands PUBLIC panohead_config panohe
 panohead_warnings(panohead_perception_commands)
 
 panohead_add_gtest(perception_test
-  SOURCES tests/motion2d_test.cpp tests/segmentation_test.cpp tests/attention_test.cpp tests/ego_motion_test.cpp
+  SOURCES tests/motion2d_test.cpp tests/segmentation_test.cpp tests/stack_carry_test.cpp tests/attention_test.cpp tests/ego_motion_test.cpp
           tests/stereo_refine_test.cpp tests/tracker_test.cpp tests/pipeline_direction_test.cpp
   LIBS panohead_perception)
 

@@ -83,8 +83,21 @@ void block_average(const cv::Mat& src, const PanoramaMap& map, cv::Mat& panorama
   const std::size_t step = src.step[0];
   const auto* xy = map.block_xy.ptr<cv::Vec2i>(0);
   auto* out = panorama.ptr<std::uint8_t>(0);
-  for (const std::int32_t k : map.block_order) {
-    const std::uint8_t* p = src.ptr<std::uint8_t>(xy[k][1]) + static_cast<std::size_t>(xy[k][0]) * kChannels;
+  const auto block_start = [&](std::int32_t k) {
+    return src.ptr<std::uint8_t>(xy[k][1]) + static_cast<std::size_t>(xy[k][0]) * kChannels;
+  };
+  // The blocks are in frame order, but the frame (15 MB) is not in cache and each block starts
+  // kBlock rows at once: the loop waited on those loads most of its time (perf). Fetch the rows of
+  // the block kPrefetchAhead places ahead while this one is summed.
+  constexpr std::size_t kPrefetchAhead = 16;
+  const std::size_t n_blocks = map.block_order.size();
+  for (std::size_t b = 0; b < n_blocks; ++b) {
+    if (b + kPrefetchAhead < n_blocks) {
+      const std::uint8_t* ahead = block_start(map.block_order[b + kPrefetchAhead]);
+      for (int r = 0; r < kBlock; ++r) __builtin_prefetch(ahead + static_cast<std::size_t>(r) * step);
+    }
+    const std::int32_t k = map.block_order[b];
+    const std::uint8_t* p = block_start(k);
     int sum[kChannels] = {};
     for (int r = 0; r < kBlock; ++r, p += step)
       for (int q = 0; q < kBlock * kChannels; ++q) sum[q % kChannels] += p[q];

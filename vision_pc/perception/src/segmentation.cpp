@@ -52,36 +52,8 @@ std::vector<std::pair<int, int>> batcher_network(int n) {
 
 void carry_stack_frame(const cv::Mat& src, const cv::Mat& xy, const cv::Mat& frac, const cv::Mat& inside, float gain,
                        float offset, cv::Mat& dst) {
-  CV_Assert(src.type() == CV_32FC1 && xy.type() == CV_16SC2 && frac.type() == CV_16UC1 && inside.type() == CV_8UC1 &&
-            xy.size() == src.size() && frac.size() == src.size() && inside.size() == src.size() &&
-            (dst.empty() || dst.data != src.data));
-  // cv::remap's bilinear weights are products of multiples of 1/32, exact in float, summed in this
-  // order; its BORDER_WRAP index is cv::borderInterpolate's.
-  constexpr int kTab = cv::INTER_TAB_SIZE;
-  constexpr float kStep = 1.f / kTab;
-  const int w = src.cols, h = src.rows;
-  const auto wrap = [](int p, int n) { return p < 0 ? p - ((p - n + 1) / n) * n : (p >= n ? p % n : p); };
-  dst.create(src.size(), CV_32FC1);
-  for (int i = 0; i < h; ++i) {
-    const auto* pxy = xy.ptr<std::int16_t>(i);
-    const auto* pf = frac.ptr<std::uint16_t>(i);
-    const auto* in = inside.ptr<std::uint8_t>(i);
-    float* d = dst.ptr<float>(i);
-    for (int j = 0; j < w; ++j) {
-      if (!in[j]) {
-        d[j] = std::numeric_limits<float>::quiet_NaN();
-        continue;
-      }
-      const int sx = pxy[2 * j], sy = pxy[2 * j + 1];
-      const float fx = static_cast<float>(pf[j] & (kTab - 1)) * kStep, fy = static_cast<float>(pf[j] >> cv::INTER_BITS) * kStep;
-      const float w0 = (1.f - fy) * (1.f - fx), w1 = (1.f - fy) * fx, w2 = fy * (1.f - fx), w3 = fy * fx;
-      const int x0 = wrap(sx, w), x1 = wrap(sx + 1, w), y0 = wrap(sy, h), y1 = wrap(sy + 1, h);
-      const float* r0 = src.ptr<float>(y0);
-      const float* r1 = src.ptr<float>(y1);
-      const float sample = r0[x0] * w0 + r0[x1] * w1 + r1[x0] * w2 + r1[x1] * w3;
-      d[j] = gain * sample + offset;
-    }
-  }
+  CV_Assert(src.type() == CV_32FC1 && xy.size() == src.size() && (dst.empty() || dst.data != src.data));
+  carry_stack_frames({&src, 1}, {&dst, 1}, {}, {}, xy, frac, cv::Mat(), inside, gain, offset);
 }
 
 void clean_mask(cv::Mat& mask, int close_px, int open_px) {
@@ -324,25 +296,26 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   if (!still && !stack_.empty()) {
     cv::convertMaps(ex, ey, lin_xy, lin_frac, CV_16SC2, false);
     cv::convertMaps(ex, ey, near_xy, no_frac, CV_16SC2, true);
+    // The whole stack in one pass (each pixel's taps decoded once), into the buffers the stack held
+    // before the last carry (the stack's front is last_gray_: its buffer is not written).
+    const std::size_t n = stack_.size();
+    std::array<cv::Mat, 15> gray_src, mask_src;  // history_frames ≤ 15
+    CV_Assert(n <= gray_src.size());
+    if (carry_gray_.size() < n) carry_gray_.resize(n), carry_mask_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) gray_src[k] = stack_[k].gray, mask_src[k] = stack_[k].moving;
+    carry_stack_frames({gray_src.data(), n}, {carry_gray_.data(), n}, {mask_src.data(), n}, {carry_mask_.data(), n}, lin_xy,
+                       lin_frac, near_xy, inside_rows, g1, off);
+    for (std::size_t k = 0; k < n; ++k) std::swap(stack_[k].gray, carry_gray_[k]), std::swap(stack_[k].moving, carry_mask_[k]);
   }
-  cv::Mat moved, moved_mask;
+  cv::Mat moved;
   for (auto& entry : stack_) {
-    if (still && same_light) continue;
-    if (!still) {
-      cv::remap(entry.moving, moved_mask, near_xy, cv::noArray(), cv::INTER_NEAREST, cv::BORDER_WRAP);
-      std::swap(entry.moving, moved_mask);
-      cv::Mat carried;  // a new buffer: the old one may be shared (the stack's front is last_gray_)
-      carry_stack_frame(entry.gray, lin_xy, lin_frac, inside_rows, g1, off, carried);
-      entry.gray = carried;
-      continue;
-    }
+    if (!still || same_light) continue;  // carried above, or nothing changed
     moved = entry.gray;
     entry.gray.create(moved.size(), CV_32FC1);
     for (int i = 0; i < moved.rows; ++i) {
       const float* src = moved.ptr<float>(i);
-      const std::uint8_t* in = still ? nullptr : inside_rows.ptr<std::uint8_t>(i);
       float* dst = entry.gray.ptr<float>(i);
-      for (int j = 0; j < moved.cols; ++j) dst[j] = (!in || in[j]) ? g1 * src[j] + off : kUnseen;
+      for (int j = 0; j < moved.cols; ++j) dst[j] = g1 * src[j] + off;
     }
   }
 
@@ -365,6 +338,8 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     median_n_still_.resize(w);
     median_n_all_.resize(w);
     const int need = config_.min_history;
+    int* const n_all = median_n_all_.data();
+    int* const n_still = median_n_still_.data();
     for (int i = 0; i < gray.rows; ++i) {
       std::fill(median_n_still_.begin(), median_n_still_.end(), 0);
       std::fill(median_n_all_.begin(), median_n_all_.end(), 0);
@@ -376,13 +351,19 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
         const std::uint8_t* moving = stack_[k].moving.ptr<std::uint8_t>(i);
         float* still_row = median_still_.data() + k * w;
         float* all_row = median_all_.data() + k * w;
+        // Two branch-free loops through local pointers: GCC vectorises these, not the fused one.
         for (std::size_t j = 0; j < w; ++j) {
-          const bool seen = v[j] == v[j];  // NaN = unseen
-          const bool sample_still = seen && !moving[j];
-          all_row[j] = seen ? v[j] : kInf;
-          still_row[j] = sample_still ? v[j] : kInf;
-          median_n_all_[j] += seen;
-          median_n_still_[j] += sample_still;
+          const float x = v[j];
+          const bool seen = x == x;  // NaN = unseen
+          all_row[j] = seen ? x : kInf;
+          n_all[j] += seen ? 1 : 0;
+        }
+        for (std::size_t j = 0; j < w; ++j) {
+          const float x = v[j];
+          const std::int32_t mv = moving[j];
+          const bool sample_still = x == x && mv == 0;
+          still_row[j] = sample_still ? x : kInf;
+          n_still[j] += sample_still ? 1 : 0;
         }
       }
       const float* c = seen_gray.ptr<float>(i);

@@ -22,6 +22,7 @@
 #include <array>
 #include <cstdint>
 #include <deque>
+#include <span>
 #include <utility>
 #include <opencv2/core.hpp>
 #include <opencv2/video/background_segm.hpp>
@@ -89,6 +90,15 @@ std::vector<std::pair<int, int>> batcher_network(int n);
 void carry_stack_frame(const cv::Mat& src, const cv::Mat& xy, const cv::Mat& frac, const cv::Mat& inside, float gain,
                        float offset, cv::Mat& dst);
 
+// The whole stack carried with one map: the taps of each pixel are decoded once for every frame.
+// gray_dst[k] = carry_stack_frame(gray_src[k], xy, frac, inside, gain, offset) and mask_dst[k] =
+// cv::remap(mask_src[k], near_xy (cv::convertMaps(..., CV_16SC2, true)), INTER_NEAREST, BORDER_WRAP),
+// bit for bit. A destination is written in place when it is not shared and not a source (so the
+// stack's buffers can be recycled), else allocated.
+void carry_stack_frames(std::span<const cv::Mat> gray_src, std::span<cv::Mat> gray_dst, std::span<const cv::Mat> mask_src,
+                        std::span<cv::Mat> mask_dst, const cv::Mat& xy, const cv::Mat& frac, const cv::Mat& near_xy,
+                        const cv::Mat& inside, float gain, float offset);
+
 // Morphological clean-up with horizontal wrap (close then open).
 void clean_mask(cv::Mat& mask, int close_px, int open_px);
 
@@ -130,6 +140,7 @@ class MotionSegmenter {
   std::vector<std::pair<int, int>> sorting_network_;
   std::vector<float> median_still_, median_all_;  // per-row scratch of the background median
   std::vector<int> median_n_still_, median_n_all_;
+  std::vector<cv::Mat> carry_gray_, carry_mask_;  // the stack's previous buffers, reused by the next carry
 };
 
 // OpenCV MOG2 on the same panoramas, with the same clean-up and region extraction: the baseline.

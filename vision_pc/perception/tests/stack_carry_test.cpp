@@ -1,0 +1,70 @@
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <opencv2/imgproc.hpp>
+
+#include "panohead/perception/segmentation.hpp"
+
+namespace panohead::perception {
+namespace {
+
+TEST(StackCarry, WholeStackEqualsOneCarryAndANearestRemapPerFrameBitForBit) {
+  // carry_stack_frames decodes the map once for all frames: each frame must come out exactly as
+  // carry_stack_frame (itself tested against cv::remap) and each mask as cv::remap(INTER_NEAREST,
+  // BORDER_WRAP), also where the map leaves the image (columns and rows wrap).
+  const int w = 83, h = 29, frames = 3;
+  cv::Mat mx(h, w, CV_32FC1), my(h, w, CV_32FC1), inside(h, w, CV_8UC1);
+  cv::RNG rng(11);
+  for (int i = 0; i < h; ++i)
+    for (int j = 0; j < w; ++j) {
+      mx.at<float>(i, j) = static_cast<float>(j + rng.uniform(-3.0, 3.0) + (j < 4 ? -5.0 : 0.0) + (j > w - 4 ? 5.0 : 0.0));
+      my.at<float>(i, j) = static_cast<float>(i + rng.uniform(-3.0, 3.0));
+      inside.at<std::uint8_t>(i, j) = rng.uniform(0, 8) > 0;
+    }
+  std::array<cv::Mat, frames> gray, mask, gray_out, mask_out;
+  for (int k = 0; k < frames; ++k) {
+    gray[k].create(h, w, CV_32FC1);
+    rng.fill(gray[k], cv::RNG::UNIFORM, 0.0, 255.0);
+    for (int n = 0; n < 30; ++n) gray[k].at<float>(rng.uniform(0, h), rng.uniform(0, w)) = std::numeric_limits<float>::quiet_NaN();
+    mask[k].create(h, w, CV_8UC1);
+    rng.fill(mask[k], cv::RNG::UNIFORM, 0, 256);
+  }
+  // A reused destination: written in place. A shared one: replaced, the sharer keeps its data.
+  gray_out[0].create(h, w, CV_32FC1);
+  const auto* reused = gray_out[0].data;
+  gray_out[1].create(h, w, CV_32FC1);
+  gray_out[1].setTo(7.f);
+  const cv::Mat sharer = gray_out[1];
+  cv::Mat xy, frac, near_xy, none;
+  cv::convertMaps(mx, my, xy, frac, CV_16SC2, false);
+  cv::convertMaps(mx, my, near_xy, none, CV_16SC2, true);
+  const float gain = 0.97f, offset = 2.3f;
+  carry_stack_frames(gray, gray_out, mask, mask_out, xy, frac, near_xy, inside, gain, offset);
+  EXPECT_EQ(gray_out[0].data, reused);
+  EXPECT_NE(gray_out[1].data, sharer.data);
+  EXPECT_EQ(cv::countNonZero(sharer != 7.f), 0);
+  int compared = 0;
+  for (int k = 0; k < frames; ++k) {
+    cv::Mat one, want_mask;
+    carry_stack_frame(gray[k], xy, frac, inside, gain, offset, one);
+    cv::remap(mask[k], want_mask, near_xy, cv::noArray(), cv::INTER_NEAREST, cv::BORDER_WRAP);
+    ASSERT_EQ(gray_out[k].size(), one.size());
+    for (int i = 0; i < h; ++i)
+      for (int j = 0; j < w; ++j) {
+        const float got = gray_out[k].at<float>(i, j), want = one.at<float>(i, j);
+        if (std::isnan(want)) {
+          ASSERT_TRUE(std::isnan(got)) << k << ": " << i << "," << j;
+        } else {
+          ASSERT_EQ(got, want) << k << ": " << i << "," << j;
+          ++compared;
+        }
+        ASSERT_EQ(mask_out[k].at<std::uint8_t>(i, j), want_mask.at<std::uint8_t>(i, j)) << k << ": " << i << "," << j;
+      }
+  }
+  EXPECT_GT(compared, frames * w * h / 2);
+}
+
+}  // namespace
+}  // namespace panohead::perception
