@@ -6,6 +6,7 @@ add_library(panohead_perception
   src/panorama.cpp
   src/segmentation.cpp
   src/stack_carry.cpp
+  src/process_memory.cpp
   src/attention.cpp
   src/tracker.cpp
   src/pipeline.cpp
@@ -32,7 +33,7 @@ target_link_libraries(panohead_perception_commands PUBLIC panohead_config panohe
 panohead_warnings(panohead_perception_commands)
 
 panohead_add_gtest(perception_test
-  SOURCES tests/motion2d_test.cpp tests/segmentation_test.cpp tests/stack_carry_test.cpp tests/attention_test.cpp tests/ego_motion_test.cpp
+  SOURCES tests/motion2d_test.cpp tests/segmentation_test.cpp tests/stack_carry_test.cpp tests/wrap_ops_test.cpp tests/process_memory_test.cpp tests/attention_test.cpp tests/ego_motion_test.cpp
           tests/stereo_refine_test.cpp tests/tracker_test.cpp tests/pipeline_direction_test.cpp
   LIBS panohead_perception)
 

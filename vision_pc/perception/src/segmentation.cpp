@@ -187,12 +187,14 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   cv::Mat gray8, gray;
   cv::cvtColor(pano_bgr, gray8, cv::COLOR_BGR2GRAY);
   gray8.convertTo(gray, CV_32F);
-  cv::Mat gx, gy;
-  wrap_sobel(gray, gx, 1, 0, true);
-  wrap_sobel(gray, gy, 0, 1, true);
-  gradient_noise_ = gx.mul(gx) + gy.mul(gy);  // |∇I|², for the misregistration term
-  cv::Mat seen_gray = gray.clone();
-  seen_gray.setTo(kUnseen, valid_ == 0);
+  wrap_gradient_energy(gray, gradient_noise_);  // |∇I|², for the misregistration term
+  cv::Mat seen_gray(gray.size(), CV_32FC1);
+  for (int i = 0; i < gray.rows; ++i) {
+    const float* g = gray.ptr<float>(i);
+    const auto* in = valid_.ptr<std::uint8_t>(i);
+    float* s = seen_gray.ptr<float>(i);
+    for (int j = 0; j < gray.cols; ++j) s[j] = in[j] ? g[j] : kUnseen;
+  }
 
   std::vector<Region> regions;
   if (last_gray_.empty()) {
@@ -210,8 +212,17 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   const bool predict = known_pose && last_known_;
   if (stats) stats->have_prediction = predict;
   ego_warp_maps(spec_, predict ? Eigen::Matrix3d(last_pose_.transpose() * r_base_rig) : Eigen::Matrix3d::Identity(), ex, ey);
-  cv::Mat prev_filled = last_gray_.clone(), prev_valid = (last_gray_ == last_gray_);  // NaN ≠ NaN
-  prev_filled.setTo(0.f, prev_valid == 0);
+  cv::Mat prev_filled(last_gray_.size(), CV_32FC1), prev_valid(last_gray_.size(), CV_8UC1);
+  for (int i = 0; i < last_gray_.rows; ++i) {
+    const float* p = last_gray_.ptr<float>(i);
+    float* f = prev_filled.ptr<float>(i);
+    auto* v = prev_valid.ptr<std::uint8_t>(i);
+    for (int j = 0; j < last_gray_.cols; ++j) {
+      const bool seen = p[j] == p[j];  // NaN ≠ NaN
+      f[j] = seen ? p[j] : 0.f;
+      v[j] = seen ? 255 : 0;
+    }
+  }
   cv::Mat warped, warped_valid;
   cv::remap(prev_filled, warped, ex, ey, cv::INTER_LINEAR, cv::BORDER_WRAP);
   cv::remap(prev_valid, warped_valid, ex, ey, cv::INTER_NEAREST, cv::BORDER_WRAP);
