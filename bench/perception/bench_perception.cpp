@@ -1,4 +1,4 @@
-// bench_perception [--spool DIR] [--frames N] [--threads N]
+// bench_perception [--spool DIR] [--frames N] [--threads N] [--no-retain-freed-memory]
 //
 // Frames: a renderer spool (DIR/cam1, DIR/cam3, DIR/joint_states.csv) or, by default, synthetic omni
 // frames made by sampling a textured world through the geometry library's back-projection (a moving
@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <cstring>
 #include <ctime>
+#include <sys/resource.h>
 #include <filesystem>
 #include <numbers>
 #include <string>
@@ -26,6 +27,7 @@
 #include "panohead/perception/detect_io.hpp"
 #include "panohead/perception/ego_motion.hpp"
 #include "panohead/perception/pipeline.hpp"
+#include "panohead/perception/process_memory.hpp"
 
 namespace {
 using Clock = std::chrono::steady_clock;
@@ -70,6 +72,14 @@ double process_cpu_ms() {
   return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
 }
 
+// Minor page faults of the process so far: fresh memory touched for the first time (a buffer
+// allocated and returned to the kernel every frame costs one fault per 4 KiB page, kernel time).
+double minor_faults() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return static_cast<double>(ru.ru_minflt);
+}
+
 // Synthetic omni frame: every pixel's ray (geometry back-projection) samples a world texture by the
 // base-frame direction; a textured disc at (disc_az, −0.2 rad) moves in front of it.
 cv::Mat synth_frame(const panohead::geometry::OmniCamera& cam, const Eigen::Matrix3d& r_base_rig, const cv::Mat& world,
@@ -104,16 +114,19 @@ cv::Mat synth_frame(const panohead::geometry::OmniCamera& cam, const Eigen::Matr
 int main(int argc, char** argv) {
   std::string spool;
   int frames = 24, threads = 2;
+  bool no_retain = false;  // glibc's default allocator policy instead of vision_pc's (process_memory.hpp)
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--spool") && i + 1 < argc) spool = argv[++i];
     else if (!std::strcmp(argv[i], "--frames") && i + 1 < argc) frames = std::max(4, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) threads = std::max(1, std::atoi(argv[++i]));
+    else if (!std::strcmp(argv[i], "--no-retain-freed-memory")) no_retain = true;
     else {
-      std::fprintf(stderr, "usage: bench_perception [--spool DIR] [--frames N] [--threads N]\n");
+      std::fprintf(stderr, "usage: bench_perception [--spool DIR] [--frames N] [--threads N] [--no-retain-freed-memory]\n");
       return 2;
     }
   }
   cv::setNumThreads(threads);
+  if (!no_retain) pp::retain_freed_memory();  // as vision_pc run / detect do
   const auto rig = panohead::geometry::default_rig();
   std::vector<std::pair<cv::Mat, cv::Mat>> pairs;
   std::vector<pp::JointSample> poses;
@@ -155,7 +168,7 @@ int main(int argc, char** argv) {
   }
   // Repeat the sequence (with advancing stamps) until `frames` pairs were processed.
   pp::Pipeline pipeline(rig, pp::PipelineConfig{});
-  std::vector<double> total, cpu, seg, unwarp, ego, dom, resid, reg, match;
+  std::vector<double> total, cpu, faults, seg, unwarp, ego, dom, resid, reg, match;
   std::size_t detections = 0;
   const double period = poses.size() > 1 ? static_cast<double>(poses[1].stamp_ns - poses[0].stamp_ns) : 1.6e8;
   for (int f = 0; f < frames; ++f) {
@@ -163,13 +176,14 @@ int main(int argc, char** argv) {
     pp::JointSample js = poses[i];
     js.stamp_ns = static_cast<std::int64_t>(f * period);
     const auto t0 = Clock::now();
-    const double cpu0 = process_cpu_ms();
+    const double cpu0 = process_cpu_ms(), faults0 = minor_faults();
     const auto r = pipeline.process(pairs[i].first, pairs[i].second, js.stamp_ns, js);
     const double ms = ms_since(t0);
-    const double cpu_ms = process_cpu_ms() - cpu0;
+    const double cpu_ms = process_cpu_ms() - cpu0, n_faults = minor_faults() - faults0;
     if (f < 3) continue;  // warm-up: the background stack fills
     total.push_back(ms);
     cpu.push_back(cpu_ms);
+    faults.push_back(n_faults);
     seg.push_back(r.times.segment_wall_ms);
     unwarp.push_back(r.times.unwarp_ms);
     ego.push_back(r.times.ego_ms);
@@ -202,6 +216,8 @@ int main(int argc, char** argv) {
   std::printf("  \"panorama\": \"%dx%d at pyramid level %d\",\n  \"threads\": %d,\n", spec.width_px, spec.height_px, spec.level, threads);
   std::printf("  \"end_to_end\": %s,\n", json(stats(total)).c_str());
   std::printf("  \"cpu_per_pair_all_threads\": %s,\n", json(stats(cpu)).c_str());
+  std::printf("  \"retain_freed_memory\": %s,\n", no_retain ? "false" : "true");
+  std::printf("  \"minor_page_faults_per_pair_median\": %.0f,\n", stats(faults).median_ms);
   std::printf("  \"host_load_1min\": %.2f,\n", load_1min());
   std::printf("  \"stages\": {\"segmentation_wall_both_cameras\": %s,\n", json(stats(seg)).c_str());
   std::printf("             \"unwarp_sum\": %s,\n             \"ego_motion_sum\": %s,\n", json(stats(unwarp)).c_str(), json(stats(ego)).c_str());

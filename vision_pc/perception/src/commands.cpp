@@ -14,6 +14,7 @@
 #include "panohead/geometry/rig.hpp"
 #include "panohead/perception/detect_io.hpp"
 #include "panohead/perception/pipeline.hpp"
+#include "panohead/perception/process_memory.hpp"
 #include "run_process.hpp"
 
 namespace panohead::vision {
@@ -108,6 +109,7 @@ int cmd_detect(int argc, char** argv) {
       std::cerr << prog << ": cannot write " << *cli.value("out") << "\n";
       return 2;
     }
+    perception::retain_freed_memory();  // no page faults of the per-frame temporaries (process_memory.hpp)
     Pipeline pipeline(rig, cfg);
     StageLog log;
     std::size_t done = 0, skipped = 0;

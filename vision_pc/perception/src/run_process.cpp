@@ -17,6 +17,7 @@
 #include "panohead/config.hpp"
 #include "panohead/geometry/rig.hpp"
 #include "panohead/perception/detect_io.hpp"
+#include "panohead/perception/process_memory.hpp"
 #include "panohead/perception/sources.hpp"
 #include "panohead/vision/neck_client.hpp"
 #include "panohead/vision/target_gaze.hpp"
@@ -145,6 +146,7 @@ int run_loop(const VisionConfig& cfg, const RunOptions& opt) {
   NeckClient client(ncfg, log_line, monotonic_ns);
   log_line("DDS client " + client.client_id_text() + " on domain " + std::to_string(cfg.domain_id) + ", waiting for the neck controller");
 
+  perception::retain_freed_memory();  // no page faults of the per-frame temporaries (process_memory.hpp)
   perception::Pipeline pipeline(rig, cfg.pipeline);
   TargetGaze target_gaze;
   cv::VideoWriter video;
