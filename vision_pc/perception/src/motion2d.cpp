@@ -1,4 +1,5 @@
 #include "panohead/perception/motion2d.hpp"
+#include "panohead/perception/stack_carry.hpp"
 
 #include "wrap_ops.hpp"
 
@@ -126,7 +127,9 @@ Motion2dResult estimate_dominant_motion(const cv::Mat& prev, const cv::Mat& cur,
 
   Motion2dResult result;
   std::vector<float> scratch;
-  cv::Mat mapx, mapy, warped, wgx, wgy, gx, gy, residual, usable;
+  cv::Mat mapx, mapy, gx, gy, residual, usable, map_xy, map_frac, all_inside;
+  std::array<cv::Mat, 3> sampled;  // P, gx, gy at the warped positions
+  cv::Mat &warped = sampled[0], &wgx = sampled[1], &wgy = sampled[2];
   std::array<std::vector<float>, 8> jac;
   std::vector<float> wts, res;
   if (cur.cols > kMaxRow) throw std::invalid_argument("estimate_dominant_motion: rows longer than " + std::to_string(kMaxRow) + " px");
@@ -142,13 +145,23 @@ Motion2dResult estimate_dominant_motion(const cv::Mat& prev, const cv::Mat& cur,
     if (iters > 0) {  // (no gradients for a level that is not iterated)
       wrap_sobel(P, gx, 1, 0, config.wrap_x);
       wrap_sobel(P, gy, 0, 1, config.wrap_x);
+      all_inside.create(C.size(), CV_8UC1);
+      all_inside.setTo(1);
     }
     const int stride = l == 0 ? 2 : 1;  // the finest level has pixels to spare: sample a quincunx half
     for (int it = 0; it < iters; ++it) {
       affine_maps(m, C.size(), cx, cy, mapx, mapy);
-      cv::remap(P, warped, mapx, mapy, cv::INTER_LINEAR, border);
-      cv::remap(gx, wgx, mapx, mapy, cv::INTER_LINEAR, border);
-      cv::remap(gy, wgy, mapx, mapy, cv::INTER_LINEAR, border);
+      if (config.wrap_x) {
+        // The three warps in one pass, the map decoded once: cv::remap's samples bit for bit (×1 + 0
+        // changes at most a zero's sign, which no sum or product below sees).
+        cv::convertMaps(mapx, mapy, map_xy, map_frac, CV_16SC2, false);
+        const std::array<cv::Mat, 3> sources = {P, gx, gy};
+        carry_stack_frames(sources, sampled, {}, {}, map_xy, map_frac, cv::Mat(), all_inside, 1.f, 0.f);
+      } else {
+        cv::remap(P, warped, mapx, mapy, cv::INTER_LINEAR, border);
+        cv::remap(gx, wgx, mapx, mapy, cv::INTER_LINEAR, border);
+        cv::remap(gy, wgy, mapx, mapy, cv::INTER_LINEAR, border);
+      }
       residual.create(C.size(), CV_32FC1);
       usable.create(C.size(), CV_8UC1);
       const auto g1 = static_cast<float>(1.0 + m.gain), off = static_cast<float>(m.offset);

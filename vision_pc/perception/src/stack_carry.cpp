@@ -1,19 +1,30 @@
-// The background stack's carry into the current frame (segmentation.hpp: carry_stack_frames).
+// One map applied to several images (stack_carry.hpp).
 #include <opencv2/imgproc.hpp>
 
 #include <cstdint>
+#include <cstring>
 #include <limits>
+#include <utility>
 #include <vector>
 
-#include "panohead/perception/segmentation.hpp"
+#include "panohead/perception/stack_carry.hpp"
 
 namespace panohead::perception {
 namespace {
 
-// One pixel's bilinear taps (element offsets into the source, weights) and nearest tap.
-struct Taps {
-  std::int32_t o00, o01, o10, o11, nearest;
-  float w0, w1, w2, w3;
+// One row's bilinear taps (element offsets into the source, weights) and nearest taps, decoded
+// once and applied to every frame of the stack.
+struct RowTaps {
+  std::vector<std::int32_t> o00, o01, o10, o11, nearest;
+  std::vector<float> w0, w1, w2, w3;
+  // Runs of pixels whose four taps all advance by one element per pixel (a smooth map: everywhere
+  // but where the integer part of the map jumps or wraps): there the sources are read as
+  // contiguous arrays and the loop vectorises; (first pixel, length).
+  std::vector<std::pair<int, int>> runs, nearest_runs;
+  explicit RowTaps(std::size_t w) : o00(w), o01(w), o10(w), o11(w), nearest(w), w0(w), w1(w), w2(w), w3(w) {
+    runs.reserve(w);
+    nearest_runs.reserve(w);
+  }
 };
 
 }  // namespace
@@ -50,34 +61,59 @@ void carry_stack_frames(std::span<const cv::Mat> gray_src, std::span<cv::Mat> gr
   const auto gray_step = static_cast<std::int32_t>(first_gray ? first_gray->step[0] / sizeof(float) : 0);
   const auto mask_step = static_cast<std::int32_t>(first_mask ? first_mask->step[0] : 0);
   constexpr float kUnseen = std::numeric_limits<float>::quiet_NaN();
-  std::vector<Taps> taps(static_cast<std::size_t>(w));  // one row: decoded once, applied to every frame
+  RowTaps t(static_cast<std::size_t>(w));
   for (int i = 0; i < h; ++i) {
     const auto* pxy = xy.ptr<std::int16_t>(i);
     const auto* pf = frac.ptr<std::uint16_t>(i);
     const auto* pn = mask_src.empty() ? nullptr : near_xy.ptr<std::int16_t>(i);
     const auto* in = inside.ptr<std::uint8_t>(i);
     for (int j = 0; j < w; ++j) {
-      Taps& t = taps[static_cast<std::size_t>(j)];
+      const auto q = static_cast<std::size_t>(j);
       const int sx = pxy[2 * j], sy = pxy[2 * j + 1];
       const float fx = static_cast<float>(pf[j] & (kTab - 1)) * kStep, fy = static_cast<float>(pf[j] >> cv::INTER_BITS) * kStep;
-      t.w0 = (1.f - fy) * (1.f - fx), t.w1 = (1.f - fy) * fx, t.w2 = fy * (1.f - fx), t.w3 = fy * fx;
+      t.w0[q] = (1.f - fy) * (1.f - fx), t.w1[q] = (1.f - fy) * fx, t.w2[q] = fy * (1.f - fx), t.w3[q] = fy * fx;
       const int x0 = wrap(sx, w), x1 = wrap(sx + 1, w), y0 = wrap(sy, h) * gray_step, y1 = wrap(sy + 1, h) * gray_step;
-      t.o00 = y0 + x0, t.o01 = y0 + x1, t.o10 = y1 + x0, t.o11 = y1 + x1;
-      t.nearest = pn ? wrap(pn[2 * j + 1], h) * mask_step + wrap(pn[2 * j], w) : 0;
+      t.o00[q] = y0 + x0, t.o01[q] = y0 + x1, t.o10[q] = y1 + x0, t.o11[q] = y1 + x1;
+      t.nearest[q] = pn ? wrap(pn[2 * j + 1], h) * mask_step + wrap(pn[2 * j], w) : 0;
+    }
+    t.runs.clear();
+    t.nearest_runs.clear();
+    const auto next_in_run = [&t](std::size_t q) {
+      return t.o00[q] == t.o00[q - 1] + 1 && t.o01[q] == t.o01[q - 1] + 1 && t.o10[q] == t.o10[q - 1] + 1 &&
+             t.o11[q] == t.o11[q - 1] + 1;
+    };
+    for (int j = 0, n = 1; j < w; j += n, n = 1) {
+      while (j + n < w && next_in_run(static_cast<std::size_t>(j + n))) ++n;
+      t.runs.emplace_back(j, n);
+    }
+    for (int j = 0, n = 1; pn && j < w; j += n, n = 1) {
+      while (j + n < w && t.nearest[static_cast<std::size_t>(j + n)] == t.nearest[static_cast<std::size_t>(j + n - 1)] + 1) ++n;
+      t.nearest_runs.emplace_back(j, n);
     }
     for (std::size_t k = 0; k < gray_src.size(); ++k) {
       const float* s = gray_src[k].ptr<float>(0);
       float* d = gray_dst[k].ptr<float>(i);
-      for (int j = 0; j < w; ++j) {
-        const Taps& t = taps[static_cast<std::size_t>(j)];
-        const float sample = s[t.o00] * t.w0 + s[t.o01] * t.w1 + s[t.o10] * t.w2 + s[t.o11] * t.w3;
-        d[j] = in[j] ? gain * sample + offset : kUnseen;
+      for (const auto& [j0, n] : t.runs) {
+        const auto q0 = static_cast<std::size_t>(j0);
+        const float *a = s + t.o00[q0], *b = s + t.o01[q0], *c = s + t.o10[q0], *e = s + t.o11[q0];
+        const float *w0 = t.w0.data() + q0, *w1 = t.w1.data() + q0, *w2 = t.w2.data() + q0, *w3 = t.w3.data() + q0;
+        const std::uint8_t* seen = in + j0;
+        float* out = d + j0;
+        // Two loops: GCC vectorises these, not the one with the select inside (nor the gathers).
+        for (int m = 0; m < n; ++m) {
+          const float sample = a[m] * w0[m] + b[m] * w1[m] + c[m] * w2[m] + e[m] * w3[m];
+          out[m] = gain * sample + offset;
+        }
+        for (int m = 0; m < n; ++m) {
+          const std::int32_t is_seen = seen[m];
+          out[m] = is_seen ? out[m] : kUnseen;
+        }
       }
     }
     for (std::size_t k = 0; k < mask_src.size(); ++k) {
       const std::uint8_t* s = mask_src[k].ptr<std::uint8_t>(0);
       std::uint8_t* d = mask_dst[k].ptr<std::uint8_t>(i);
-      for (int j = 0; j < w; ++j) d[j] = s[taps[static_cast<std::size_t>(j)].nearest];
+      for (const auto& [j0, n] : t.nearest_runs) std::memcpy(d + j0, s + t.nearest[static_cast<std::size_t>(j0)], static_cast<std::size_t>(n));
     }
   }
 }

@@ -66,5 +66,46 @@ TEST(StackCarry, WholeStackEqualsOneCarryAndANearestRemapPerFrameBitForBit) {
   EXPECT_GT(compared, frames * w * h / 2);
 }
 
+TEST(StackCarry, SmoothMapOfAHeadTurnEqualsRemapBitForBit) {
+  // A head turn's map (a shift plus a small affine flow, across the 360° seam) gives long runs of
+  // contiguous taps, which the carry reads as arrays: the same numbers as cv::remap + gain, and the
+  // masks as cv::remap(INTER_NEAREST).
+  const int w = 200, h = 40;
+  cv::Mat mx(h, w, CV_32FC1), my(h, w, CV_32FC1), inside(h, w, CV_8UC1, cv::Scalar(1));
+  for (int i = 0; i < h; ++i)
+    for (int j = 0; j < w; ++j) {
+      mx.at<float>(i, j) = static_cast<float>(j + 37.3 + 0.004 * (j - 100) - 0.002 * (i - 20));
+      my.at<float>(i, j) = static_cast<float>(i + 0.6 + 0.003 * (j - 100) + 0.001 * (i - 20));
+    }
+  inside.row(h - 1).setTo(0);
+  std::array<cv::Mat, 2> gray, mask, gray_out, mask_out;
+  cv::RNG rng(13);
+  for (int k = 0; k < 2; ++k) {
+    gray[k].create(h, w, CV_32FC1);
+    rng.fill(gray[k], cv::RNG::UNIFORM, 0.0, 255.0);
+    mask[k].create(h, w, CV_8UC1);
+    rng.fill(mask[k], cv::RNG::UNIFORM, 0, 256);
+  }
+  cv::Mat xy, frac, near_xy, none;
+  cv::convertMaps(mx, my, xy, frac, CV_16SC2, false);
+  cv::convertMaps(mx, my, near_xy, none, CV_16SC2, true);
+  const float gain = 1.02f, offset = -0.8f;
+  carry_stack_frames(gray, gray_out, mask, mask_out, xy, frac, near_xy, inside, gain, offset);
+  for (int k = 0; k < 2; ++k) {
+    cv::Mat ref, want_mask;
+    cv::remap(gray[k], ref, mx, my, cv::INTER_LINEAR, cv::BORDER_WRAP);
+    cv::remap(mask[k], want_mask, near_xy, cv::noArray(), cv::INTER_NEAREST, cv::BORDER_WRAP);
+    for (int i = 0; i < h; ++i)
+      for (int j = 0; j < w; ++j) {
+        if (!inside.at<std::uint8_t>(i, j)) {
+          ASSERT_TRUE(std::isnan(gray_out[k].at<float>(i, j)));
+          continue;
+        }
+        ASSERT_EQ(gray_out[k].at<float>(i, j), gain * ref.at<float>(i, j) + offset) << k << ": " << i << "," << j;
+        ASSERT_EQ(mask_out[k].at<std::uint8_t>(i, j), want_mask.at<std::uint8_t>(i, j)) << k << ": " << i << "," << j;
+      }
+  }
+}
+
 }  // namespace
 }  // namespace panohead::perception

@@ -22,7 +22,6 @@
 #include <array>
 #include <cstdint>
 #include <deque>
-#include <span>
 #include <utility>
 #include <opencv2/core.hpp>
 #include <opencv2/video/background_segm.hpp>
@@ -30,6 +29,7 @@
 
 #include "panohead/perception/motion2d.hpp"
 #include "panohead/perception/panorama.hpp"
+#include "panohead/perception/stack_carry.hpp"
 
 namespace panohead::perception {
 
@@ -89,15 +89,6 @@ std::vector<std::pair<int, int>> batcher_network(int n);
 // (INTER_LINEAR, BORDER_WRAP) bit for bit, with one pass instead of a remap and a photometric pass.
 void carry_stack_frame(const cv::Mat& src, const cv::Mat& xy, const cv::Mat& frac, const cv::Mat& inside, float gain,
                        float offset, cv::Mat& dst);
-
-// The whole stack carried with one map: the taps of each pixel are decoded once for every frame.
-// gray_dst[k] = carry_stack_frame(gray_src[k], xy, frac, inside, gain, offset) and mask_dst[k] =
-// cv::remap(mask_src[k], near_xy (cv::convertMaps(..., CV_16SC2, true)), INTER_NEAREST, BORDER_WRAP),
-// bit for bit. A destination is written in place when it is not shared and not a source (so the
-// stack's buffers can be recycled), else allocated.
-void carry_stack_frames(std::span<const cv::Mat> gray_src, std::span<cv::Mat> gray_dst, std::span<const cv::Mat> mask_src,
-                        std::span<cv::Mat> mask_dst, const cv::Mat& xy, const cv::Mat& frac, const cv::Mat& near_xy,
-                        const cv::Mat& inside, float gain, float offset);
 
 // Morphological clean-up with horizontal wrap (close then open).
 void clean_mask(cv::Mat& mask, int close_px, int open_px);
