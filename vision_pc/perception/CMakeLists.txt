@@ -17,9 +17,10 @@ target_link_libraries(panohead_perception PUBLIC panohead_geometry panohead_conf
 panohead_warnings(panohead_perception)
 # The per-pixel passes (panorama block average, stack carry, background median network, Motion2D's
 # normal equations) are loops GCC vectorises and unrolls fully only at -O3, and RelWithDebInfo (the
-# `release` preset, CI, the README's build) is -O2: the -O2 library cost ≈ 1.3× the CPU time per frame
-# pair (bench_perception, docs/perception.md "Speed"). Output bit-identical to -O2 (no -ffast-math, no
-# -march: the deployed boards differ, and the baseline ISA has no FMA to contract into).
+# `release` preset, CI, the README's build) is -O2: at 78c8678 the -O2 build took 1.2-1.4x the CPU
+# time per frame pair of the -O3 one (bench_perception, docs/perception.md "Speed"). Same output
+# bytes as -O2 (no -ffast-math; no -march: the deployed boards differ, and the baseline ISA has no
+# FMA to contract into).
 target_compile_options(panohead_perception PRIVATE $<$<AND:$<CONFIG:RelWithDebInfo>,$<CXX_COMPILER_ID:GNU,Clang>>:-O3>)
 
 # Frame sources of `run` (I/O: spool, PNG directories, OpenCV VideoCapture) and the pure stamp pairer.
