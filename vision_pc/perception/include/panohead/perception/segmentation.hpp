@@ -29,6 +29,7 @@
 
 #include "panohead/perception/motion2d.hpp"
 #include "panohead/perception/panorama.hpp"
+#include "panohead/perception/stack_carry.hpp"
 
 namespace panohead::perception {
 
@@ -130,6 +131,7 @@ class MotionSegmenter {
   std::vector<std::pair<int, int>> sorting_network_;
   std::vector<float> median_still_, median_all_;  // per-row scratch of the background median
   std::vector<int> median_n_still_, median_n_all_;
+  std::vector<cv::Mat> carry_gray_, carry_mask_;  // the stack's previous buffers, reused by the next carry
 };
 
 // OpenCV MOG2 on the same panoramas, with the same clean-up and region extraction: the baseline.
