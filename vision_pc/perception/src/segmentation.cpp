@@ -196,17 +196,18 @@ void MotionSegmenter::reset() {
 
 namespace {
 constexpr float kUnseen = std::numeric_limits<float>::quiet_NaN();
+}  // namespace
 
-// |∇I| with unseen (NaN) pixels as 0 and the 360° wrap: the outline strength of the ghost tests.
 cv::Mat edge_magnitude(const cv::Mat& img) {
+  // cv::patchNaNs, not setTo(0, z != z): OpenCV's compare never matches NaN, so that mask was
+  // empty and a NaN's Sobel poisoned every outline sum it touched (the region was never a ghost).
   cv::Mat z = img.clone(), gx, gy, out;
-  z.setTo(0.f, z != z);
+  cv::patchNaNs(z, 0.0);
   wrap_sobel(z, gx, 1, 0, true);
   wrap_sobel(z, gy, 0, 1, true);
   cv::magnitude(gx, gy, out);
   return out;
 }
-}  // namespace
 
 std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eigen::Matrix3d& r_base_rig, bool known_pose,
                                              SegmentationStats* stats) {

@@ -189,6 +189,21 @@ TEST(Segmentation, LocalMisregistrationOfStaticStructureIsNotMotion) {
   EXPECT_EQ(regions, 0u);
 }
 
+TEST(Segmentation, EdgeMagnitudeTreatsUnseenPixelsAsZero) {
+  // The ghost tests sum outline strengths along a region's boundary: one NaN there (a background
+  // pixel with too few samples, next to the mirror ring) made the sum NaN and the test false.
+  cv::Mat img(20, 40, CV_32FC1, cv::Scalar(100.f));
+  img(cv::Rect(10, 5, 10, 10)).setTo(160.f);
+  cv::Mat zeroed = img.clone();
+  zeroed(cv::Rect(25, 8, 3, 3)).setTo(0.f);
+  img(cv::Rect(25, 8, 3, 3)).setTo(std::numeric_limits<float>::quiet_NaN());
+  const cv::Mat got = edge_magnitude(img), want = edge_magnitude(zeroed);
+  ASSERT_EQ(got.type(), CV_32FC1);
+  EXPECT_TRUE(cv::checkRange(got)) << "NaN or Inf in the outline strength";
+  EXPECT_EQ(cv::norm(got, want, cv::NORM_INF), 0.0);
+  EXPECT_GT(got.at<float>(10, 10), 10.f);  // the square's outline is there
+}
+
 TEST(Segmentation, BatcherNetworkSortsEveryInputOfEachSize) {
   // 0–1 principle: a comparator network sorts every input iff it sorts every 0/1 input.
   for (int n = 1; n <= 15; ++n) {

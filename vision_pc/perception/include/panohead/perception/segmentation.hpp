@@ -89,6 +89,10 @@ std::vector<std::pair<int, int>> batcher_network(int n);
 void carry_stack_frame(const cv::Mat& src, const cv::Mat& xy, const cv::Mat& frac, const cv::Mat& inside, float gain,
                        float offset, cv::Mat& dst);
 
+// |∇I| (3×3 Sobel, 360° wrap) of a CV_32FC1 panorama with unseen (NaN) pixels as 0: the outline
+// strength of the ghost tests; finite everywhere.
+cv::Mat edge_magnitude(const cv::Mat& img);
+
 // Morphological clean-up with horizontal wrap (close then open).
 void clean_mask(cv::Mat& mask, int close_px, int open_px);
 
