@@ -190,6 +190,8 @@ MotionSegmenter::MotionSegmenter(PanoramaSpec spec, cv::Mat valid, SegmentationC
 
 void MotionSegmenter::reset() {
   stack_.clear();
+  held_.release();
+  held_age_.release();
   last_gray_.release();
   seed_ = {};
 }
@@ -228,6 +230,8 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     mask_ = cv::Mat::zeros(gray.size(), CV_8UC1);
     score_ = cv::Mat::zeros(gray.size(), CV_32FC1);
     stack_.push_front({seen_gray, cv::Mat::zeros(gray.size(), CV_8UC1)});
+    held_ = seen_gray.clone();
+    held_age_ = cv::Mat::zeros(gray.size(), CV_8UC1);
     last_gray_ = seen_gray;
     last_pose_ = r_base_rig;
     last_known_ = known_pose;
@@ -347,6 +351,18 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     }
   }
 
+  // The held background (the last value seen at each pixel while not moving, and its age in
+  // frames) moves with the stack: same map, same photometry.
+  if (!still) {
+    cv::Mat carried;
+    carry_stack_frame(held_, lin_xy, lin_frac, inside_rows, g1, off, carried);
+    held_ = carried;
+    cv::remap(held_age_, moved_mask, near_xy, cv::noArray(), cv::INTER_NEAREST, cv::BORDER_WRAP);
+    std::swap(held_age_, moved_mask);
+  } else if (!same_light) {
+    held_ = held_ * g1 + off;
+  }
+
   // 4. Background median (selective) and normalised residual.
   score_ = cv::Mat::zeros(gray.size(), CV_32FC1);
   mask_ = cv::Mat::zeros(gray.size(), CV_8UC1);
@@ -366,6 +382,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     median_n_still_.resize(w);
     median_n_all_.resize(w);
     const int need = config_.min_history;
+    const int held_max = config_.held_background_frames;
     for (int i = 0; i < gray.rows; ++i) {
       std::fill(median_n_still_.begin(), median_n_still_.end(), 0);
       std::fill(median_n_all_.begin(), median_n_all_.end(), 0);
@@ -409,11 +426,23 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
       float* r = residual.ptr<float>(i);
       float* bg = background.ptr<float>(i);
       auto* u = usable.ptr<std::uint8_t>(i);
+      const float* hp = held_.ptr<float>(i);
+      const std::uint8_t* ha = held_age_.ptr<std::uint8_t>(i);
       for (std::size_t j = 0; j < w; ++j) {
         if (!(c[j] == c[j])) continue;
         const bool use_still = median_n_still_[j] >= need;
         const int n = use_still ? median_n_still_[j] : median_n_all_[j];
         if (n < need) continue;
+        // Too few still samples (a wide or slow mover covered the pixel in most stored frames, or
+        // an object stopped there): the value last seen there while still, if it is at most
+        // held_background_frames old; only after that the median of all samples (which learns a
+        // stopped object, and an object that is wider than its motion over N frames, too).
+        if (!use_still && held_max > 0 && hp[j] == hp[j] && ha[j] <= held_max) {
+          bg[j] = hp[j];
+          r[j] = c[j] - hp[j];
+          u[j] = 1;
+          continue;
+        }
         const float* sorted = (use_still ? median_still_.data() : median_all_.data()) + j;
         const auto at = [&](int k) { return sorted[static_cast<std::size_t>(k) * w]; };
         const float med = n % 2 ? at(n / 2) : 0.5f * (at(n / 2 - 1) + at(n / 2));
@@ -499,6 +528,22 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     for (auto& entry : stack_) {
       seen_gray.copyTo(entry.gray, ghosts);
       entry.moving.setTo(0, ghosts);
+    }
+  }
+  // The held background takes frame t where it is stored as not moving (or is a ghost's place).
+  for (int i = 0; i < seen_gray.rows; ++i) {
+    const float* c = seen_gray.ptr<float>(i);
+    const std::uint8_t* sm = stored_mask.ptr<std::uint8_t>(i);
+    const std::uint8_t* gh = ghosts.empty() ? nullptr : ghosts.ptr<std::uint8_t>(i);
+    float* hp = held_.ptr<float>(i);
+    std::uint8_t* ha = held_age_.ptr<std::uint8_t>(i);
+    for (int j = 0; j < seen_gray.cols; ++j) {
+      if (c[j] == c[j] && (!sm[j] || (gh && gh[j]))) {
+        hp[j] = c[j];
+        ha[j] = 0;
+      } else if (ha[j] < 255) {
+        ++ha[j];
+      }
     }
   }
   stack_.push_front({seen_gray, stored_mask});

@@ -172,6 +172,30 @@ TEST(Segmentation, ObjectThatStopsIsNoLongerReportedAsMoving) {
   for (int t = 9; t < 12; ++t) EXPECT_EQ(counts[static_cast<std::size_t>(t)], 0u) << "stopped since t = 7, reported at t = " << t;
 }
 
+TEST(Segmentation, WideMoverTurningSlowlyDoesNotLearnItselfIntoTheBackground) {
+  // A person pacing near the head: a disk much wider than its motion per frame slows down at its
+  // turning point, so its inner pixels are covered in all N stored frames; the median of all
+  // samples there is the disk itself, which then trails the returning mover as a fused ghost
+  // (the region is shifted, or judged a ghost whole). The held background keeps the wall seen
+  // there before, so the returning disk is found where it is.
+  World w;
+  MotionSegmenter seg(w.spec, w.valid, SegmentationConfig{});
+  int found = 0, checked = 0;
+  for (int t = 0; t < 27; ++t) {
+    // 3°/frame from −6° to 30° (t = 12), 10 frames within ±1° of 31° (the turning point), back at
+    // 3°/frame; the first frames (stored before any decision) stay clear of where it is checked.
+    const double az_deg = t <= 12 ? -6.0 + 3.0 * t : (t <= 22 ? 31.0 + (t % 3 == 0 ? 0.0 : (t % 2 ? 1.0 : -1.0))
+                                                               : 31.0 - 3.0 * (t - 22));
+    const auto regions = seg.process(w.frame(Eigen::Matrix3d::Identity(), {{az_deg * kDeg, 0.0, 8 * kDeg}}),
+                                     Eigen::Matrix3d::Identity(), true);
+    if (t < 24) continue;
+    ++checked;
+    if (regions.size() == 1 && std::fabs(regions[0].azimuth_rad / kDeg - az_deg) < 2.0) ++found;
+    for (const auto& r : regions) EXPECT_LT(std::fabs(r.azimuth_rad / kDeg - az_deg), 2.0) << "t = " << t;
+  }
+  EXPECT_EQ(found, checked) << "the returning disk alone, where it is";
+}
+
 TEST(Segmentation, LocalMisregistrationOfStaticStructureIsNotMotion) {
   // Parallax: a near static object shifts against the far background while the head turns; here a
   // 30°×20° patch of the frame is displaced by 1–2 px relative to the rest, differently every frame.

@@ -10,7 +10,9 @@
 //   4. background = per-pixel median of the stack, over the samples that were not moving when stored
 //      (selective update: no "ghost" where an object was, unlike frame differencing); where fewer than
 //      min_history such samples remain (an object that stopped), all samples are used, so a stopped
-//      object joins the background after ≈ N/2 frames;
+//      object joins the background after ≈ N/2 frames — unless the pixel's last still value (the held
+//      background) is at most held_background_frames old: then that is used, so a wide or slow mover
+//      (a person pacing near the head, at its turning point) does not put itself into the background;
 //   5. normalised residual n = |cur − bg| / √(σ² + (δ·|∇I|)²) (misregistration of δ px leaves ≈ δ·|∇I|),
 //      moving where n > threshold; morphology, connected components (the 360° seam is joined).
 //   6. ghosts (an object that was background and left): its outline is in the background, not in
@@ -53,6 +55,7 @@ struct SegmentationConfig {
   double illumination_fit_sigma = 2.0; // window rms residual (robust σ units) up to which light explains a change
   double illumination_region_share = 0.6;  // a region light explains this much of is dropped whole
   double static_change_share = 0.05;  // a region with fewer pixels changed since t−1 is static: absorbed (0 disables)
+  int held_background_frames = 24;    // fewer than min_history still samples: the last still value up to this old, frames (0 disables)
 };
 
 struct Region {
@@ -126,6 +129,7 @@ class MotionSegmenter {
     cv::Mat moving;  // CV_8UC1, the (dilated) moving mask it had: not background there
   };
   std::deque<Past> stack_;
+  cv::Mat held_, held_age_;    // last value seen while not moving (CV_32FC1, NaN = none), its age in frames (CV_8UC1, saturating)
   cv::Mat last_gray_;          // frame t−1 as seen (NaN outside the mirror)
   Eigen::Matrix3d last_pose_ = Eigen::Matrix3d::Identity();
   bool last_known_ = false;
