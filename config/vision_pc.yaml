@@ -31,7 +31,8 @@ segmentation:                        # perception.md: ego-motion prediction + ro
   threshold: 4.0                     # [1, 50] normalised residual (robust σ units) above which a pixel moves
   misregistration_px: 0.5            # [0, 5] panorama px; alignment tolerance in the normalisation (δ·|∇I|)
   history_frames: 8                  # [3, 15] frames in the background stack
-  min_history: 3                     # [1, 15] (≤ history_frames) frames needed before any decision
+  min_history: 3                     # [1, 15] (≤ history_frames) frames needed before a regular decision
+  bootstrap: true                    # decide the third frame by three-frame differencing (labels the first two too)
   close_px: 5                        # [1, 31] px; closing kernel (joins fragments of one object)
   open_px: 3                         # [1, 31] px; opening kernel (removes specks)
   min_area_px: 30                    # [1, 100000] panorama px; smallest region kept

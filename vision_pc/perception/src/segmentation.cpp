@@ -363,12 +363,20 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     held_ = held_ * g1 + off;
   }
 
+  // Bootstrap at the third frame: the two stored frames were taken before any decision, so their
+  // moving masks are empty and a mover seen in them would enter the first medians (a ghost that
+  // trails it). Three-frame differencing labels all three: a pixel of frame k moves if it differs
+  // from both other frames. The stored frames get those masks (dilated, as a decision's would be),
+  // and frame t is decided against the still samples of the two, by the tests below.
+  const bool bootstrap = config_.bootstrap && stack_.size() == 2 && config_.min_history > 2;
+  if (bootstrap) label_first_frames(seen_gray);
+
   // 4. Background median (selective) and normalised residual.
   score_ = cv::Mat::zeros(gray.size(), CV_32FC1);
   mask_ = cv::Mat::zeros(gray.size(), CV_8UC1);
   cv::Mat background(gray.size(), CV_32FC1, cv::Scalar(kUnseen));
   double noise_sigma = config_.motion.min_sigma;  // robust σ of cur − background (grey levels)
-  if (static_cast<int>(stack_.size()) >= config_.min_history) {
+  if (static_cast<int>(stack_.size()) >= config_.min_history || bootstrap) {
     cv::Mat residual(gray.size(), CV_32FC1, cv::Scalar(0)), usable(gray.size(), CV_8UC1, cv::Scalar(0));
     // Per-pixel medians of ≤ 15 samples, a row at a time: the still samples (and, where fewer than
     // min_history are still, all samples) go into per-slot rows with +∞ for the missing ones, a
@@ -381,7 +389,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     median_all_.resize(slots * w);
     median_n_still_.resize(w);
     median_n_all_.resize(w);
-    const int need = config_.min_history;
+    const int need = bootstrap ? 1 : config_.min_history;
     const int held_max = config_.held_background_frames;
     for (int i = 0; i < gray.rows; ++i) {
       std::fill(median_n_still_.begin(), median_n_still_.end(), 0);
@@ -432,7 +440,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
         if (!(c[j] == c[j])) continue;
         const bool use_still = median_n_still_[j] >= need;
         const int n = use_still ? median_n_still_[j] : median_n_all_[j];
-        if (n < need) continue;
+        if (n < need || (bootstrap && !use_still)) continue;  // bootstrap: moving in both stored frames
         // Too few still samples (a wide or slow mover covered the pixel in most stored frames, or
         // an object stopped there): the value last seen there while still, if it is at most
         // held_background_frames old; only after that the median of all samples (which learns a
@@ -553,6 +561,75 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   last_known_ = known_pose;
   if (stats) stats->regions_ms += elapsed_ms(t0);
   return regions;
+}
+
+void MotionSegmenter::label_first_frames(const cv::Mat& cur) {
+  // stack_[0] = frame t−1, stack_[1] = frame t−2, both carried into frame t. Noise: robust σ of the
+  // t − (t−1) difference; a pair differs where |a − b| > threshold·√(σ_d² + (δ·|∇I|)²).
+  const cv::Mat& f1 = stack_[0].gray;
+  const cv::Mat& f0 = stack_[1].gray;
+  std::vector<float> diffs;
+  diffs.reserve(cur.total() / 4);
+  for (int i = 0; i < cur.rows; i += 2) {
+    const float* c = cur.ptr<float>(i);
+    const float* p = f1.ptr<float>(i);
+    for (int j = 0; j < cur.cols; j += 2) {
+      const float d = std::fabs(c[j] - p[j]);
+      if (d == d) diffs.push_back(d);
+    }
+  }
+  double sigma_d = config_.motion.min_sigma;
+  if (diffs.size() > 16) {
+    auto mid = diffs.begin() + static_cast<std::ptrdiff_t>(diffs.size() / 2);
+    std::nth_element(diffs.begin(), mid, diffs.end());
+    sigma_d = std::max(sigma_d, 1.4826 * static_cast<double>(*mid));
+  }
+  const auto s2 = static_cast<float>(sigma_d * sigma_d);
+  const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
+  const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
+  cv::Mat m0 = cv::Mat::zeros(cur.size(), CV_8UC1), m1 = m0.clone();
+  for (int i = 0; i < cur.rows; ++i) {
+    const float* c = cur.ptr<float>(i);
+    const float* a = f0.ptr<float>(i);
+    const float* b = f1.ptr<float>(i);
+    const float* g2 = gradient_noise_.ptr<float>(i);
+    auto* o0 = m0.ptr<std::uint8_t>(i);
+    auto* o1 = m1.ptr<std::uint8_t>(i);
+    for (int j = 0; j < cur.cols; ++j) {
+      const float lim = thr2 * (s2 + delta2 * g2[j]);
+      const float d01 = a[j] - b[j], d0c = a[j] - c[j], d1c = b[j] - c[j];
+      // NaN (unseen) compares false: not labelled moving.
+      o0[j] = d01 * d01 > lim && d0c * d0c > lim ? 255 : 0;
+      o1[j] = d01 * d01 > lim && d1c * d1c > lim ? 255 : 0;
+    }
+  }
+  for (cv::Mat* m : {&m0, &m1}) {
+    clean_mask(*m, config_.close_px, config_.open_px);
+    if (config_.moving_dilate_px > 0) {
+      const int k = 2 * config_.moving_dilate_px + 1;
+      cv::dilate(*m, *m, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
+    }
+  }
+  cv::bitwise_or(stack_[1].moving, m0, stack_[1].moving);
+  cv::bitwise_or(stack_[0].moving, m1, stack_[0].moving);
+  // The held background took both frames whole: where t−1 moved it is t−2's value if that was
+  // still, else nothing.
+  for (int i = 0; i < cur.rows; ++i) {
+    const float* a = f0.ptr<float>(i);
+    const auto* o0 = m0.ptr<std::uint8_t>(i);
+    const auto* o1 = m1.ptr<std::uint8_t>(i);
+    float* hp = held_.ptr<float>(i);
+    std::uint8_t* ha = held_age_.ptr<std::uint8_t>(i);
+    for (int j = 0; j < cur.cols; ++j) {
+      if (!o1[j]) continue;
+      if (o0[j]) {
+        hp[j] = kUnseen;
+      } else {
+        hp[j] = a[j];
+        ha[j] = 1;
+      }
+    }
+  }
 }
 
 cv::Mat MotionSegmenter::remove_ghosts(const cv::Mat& cur_edge, const cv::Mat& bg_edge, cv::Mat& mask) const {

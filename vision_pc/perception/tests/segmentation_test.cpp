@@ -38,8 +38,8 @@ TEST(Segmentation, StaticHeadFindsTheMoverAtItsCurrentPosition) {
   for (int t = 0; t < 10; ++t) {
     regions = seg.process(w.frame(Eigen::Matrix3d::Identity(), {{(20 + 4.0 * t) * kDeg, 5 * kDeg, 5 * kDeg}}),
                           Eigen::Matrix3d::Identity(), true);
-    if (t < SegmentationConfig{}.min_history) {
-      EXPECT_TRUE(regions.empty()) << "decided before min_history";
+    if (t < 2) {
+      EXPECT_TRUE(regions.empty()) << "decided before three frames were seen";
     }
   }
   ASSERT_EQ(regions.size(), 1u);
@@ -47,6 +47,36 @@ TEST(Segmentation, StaticHeadFindsTheMoverAtItsCurrentPosition) {
   EXPECT_NEAR(regions[0].azimuth_rad / kDeg, 56.0, 1.0);
   EXPECT_NEAR(regions[0].elevation_rad / kDeg, 5.0, 1.0);
   EXPECT_GT(regions[0].motion, SegmentationConfig{}.threshold);
+}
+
+TEST(Segmentation, BootstrapDecidesTheThirdFrameAndKeepsTheFirstFramesMoversOutOfTheMedian) {
+  // Frames 0 and 1 are stored before any decision. Three-frame differencing at frame 2 labels the
+  // mover in all three, so frame 2 is decided (the disk where it is, no region where it was) and the
+  // first medians at frames 3 and 4 do not hold it (no ghost fused to it, which would pull the
+  // region back toward the start).
+  World w;
+  for (const bool bootstrap : {true, false}) {
+    SegmentationConfig cfg;
+    cfg.bootstrap = bootstrap;
+    MotionSegmenter seg(w.spec, w.valid, cfg);
+    for (int t = 0; t < 5; ++t) {
+      // 5°/frame, radius 4°: the first positions overlap, and every pixel of frame 2's disk is
+      // background in one of frames 0 and 1 (what can be decided from two stored frames).
+      const double az_deg = 20 + 5.0 * t;
+      const auto regions = seg.process(w.frame(Eigen::Matrix3d::Identity(), {{az_deg * kDeg, 5 * kDeg, 4 * kDeg}}),
+                                       Eigen::Matrix3d::Identity(), true);
+      if (t < 2) continue;
+      if (!bootstrap) {
+        if (t == 2) {
+          EXPECT_TRUE(regions.empty()) << "without the bootstrap nothing is decided before min_history";
+        }
+        continue;
+      }
+      ASSERT_EQ(regions.size(), 1u) << "t = " << t;
+      EXPECT_NEAR(regions[0].azimuth_rad / kDeg, az_deg, 1.0) << "t = " << t;
+      EXPECT_NEAR(regions[0].elevation_rad / kDeg, 5.0, 1.0) << "t = " << t;
+    }
+  }
 }
 
 TEST(Segmentation, HeadPitchIsCompensatedFromJointStates) {

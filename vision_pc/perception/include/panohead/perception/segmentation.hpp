@@ -55,6 +55,7 @@ struct SegmentationConfig {
   double illumination_fit_sigma = 2.0; // window rms residual (robust σ units) up to which light explains a change
   double illumination_region_share = 0.6;  // a region light explains this much of is dropped whole
   double static_change_share = 0.05;  // a region with fewer pixels changed since t−1 is static: absorbed (0 disables)
+  bool bootstrap = true;              // decide from the third frame on, labelling the first two by three-frame differencing
   int held_background_frames = 24;    // fewer than min_history still samples: the last still value up to this old, frames (0 disables)
 };
 
@@ -104,7 +105,8 @@ class MotionSegmenter {
   MotionSegmenter(PanoramaSpec spec, cv::Mat valid, SegmentationConfig config);
   // Feeds panorama t (CV_8UC3, BGR) with the rig orientation in the base frame at its time
   // (R_BR = R_BH · R_HR; pass `known_pose` false when no joint state was available: then only the
-  // image-based dominant motion is compensated). Returns the regions moving at t (none until
+  // image-based dominant motion is compensated). Returns the regions moving at t (none for the
+  // first two frames; the third is decided by the bootstrap, with `bootstrap`, else none until
   // `min_history` frames were seen).
   std::vector<Region> process(const cv::Mat& pano_bgr, const Eigen::Matrix3d& r_base_rig, bool known_pose,
                               SegmentationStats* stats = nullptr);
@@ -120,6 +122,7 @@ class MotionSegmenter {
   void suppress_misregistration(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
   void suppress_local_illumination(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
   cv::Mat remove_ghosts(const cv::Mat& cur_edge, const cv::Mat& bg_edge, cv::Mat& mask) const;
+  void label_first_frames(const cv::Mat& cur);
 
   PanoramaSpec spec_;
   cv::Mat valid_;
