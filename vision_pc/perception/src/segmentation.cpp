@@ -493,7 +493,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     if (config_.shadow_ncc > 0) suppress_illumination(seen_gray, background, mask_);
     if (config_.illumination_window_px > 1) suppress_local_illumination(seen_gray, background, sigma, mask_);
   }
-  cv::Mat ghosts, cur_edge, bg_edge;
+  cv::Mat ghosts, fused_ghosts, cur_edge, bg_edge;
   if (config_.ghost_edge_ratio > 0 && cv::countNonZero(mask_) > 0) {
     clean_mask(mask_, config_.close_px, config_.open_px);
     cur_edge = edge_magnitude(seen_gray);
@@ -505,9 +505,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
       cur_edge = edge_magnitude(seen_gray);
       bg_edge = edge_magnitude(background);
     }
-    cv::Mat fused = remove_fused_ghosts(seen_gray, noise_sigma, cur_edge, bg_edge, mask_);
-    if (ghosts.empty()) ghosts = fused;
-    else cv::bitwise_or(ghosts, fused, ghosts);
+    fused_ghosts = remove_fused_ghosts(seen_gray, noise_sigma, cur_edge, bg_edge, mask_);
   }
   // Static regions leave the output but stay out of the background (they are stored as moving):
   // a mover that only paused (an oscillation's turning point) must not be learnt, and one that
@@ -531,6 +529,13 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     stored_mask = mask_.clone();
   }
   if (!stopped.empty()) cv::bitwise_or(stored_mask, stopped, stored_mask);
+  // Fused ghosts leave the output but are not absorbed: on a mover whose interior repeats with its
+  // motion (a checkered shirt moving by its period, hil.eval case 2) the split can take the mover's
+  // interior for the place it left, and absorbing that puts the mover into every stored frame and
+  // the held background, a ghost that then trails it. Stored as moving, a true fused ghost is split
+  // off again while it lasts and is learnt by the fallbacks (held background, then the median of
+  // all samples), as a stopped object is.
+  if (!fused_ghosts.empty()) cv::bitwise_or(stored_mask, fused_ghosts, stored_mask);
   if (!ghosts.empty() && cv::countNonZero(ghosts) > 0) {
     // Absorb ghosts: where an object left, the background is what the camera sees now.
     for (auto& entry : stack_) {

@@ -226,6 +226,26 @@ TEST(Segmentation, WideMoverTurningSlowlyDoesNotLearnItselfIntoTheBackground) {
   EXPECT_EQ(found, checked) << "the returning disk alone, where it is";
 }
 
+TEST(Segmentation, PlaceAnObjectLeftStaysOutOfTheOutputWhileNotAbsorbed) {
+  // An object at rest for 10 frames (learnt into the background) starts moving: the place it
+  // left is a ghost fused to it. The fused-ghost split drops that part every frame; it is kept out
+  // of the background (stored as moving) rather than absorbed, since on a real mover's periodic
+  // interior (a checkered shirt moving by its period) the split can be wrong, and absorbing puts
+  // the mover into the background. So the ghost must not come back as a region of its own.
+  // (This guards the change; it passes with absorption too: no synthetic mover found so far makes
+  // the split misjudge a mover's interior as on hil.eval's case 2, see docs/perception.md.)
+  World w;
+  MotionSegmenter seg(w.spec, w.valid, SegmentationConfig{});
+  for (int t = 0; t < 24; ++t) {
+    const double az_deg = t < 10 ? -30.0 : -30.0 + 3.0 * (t - 9);
+    const auto regions = seg.process(w.frame(Eigen::Matrix3d::Identity(), {{az_deg * kDeg, 0.0, 6 * kDeg}}),
+                                     Eigen::Matrix3d::Identity(), true);
+    if (t < 16) continue;  // the first frames of the motion: the region is the disk and a trailing part of its rest place
+    for (const auto& r : regions) EXPECT_LT(std::fabs(r.azimuth_rad / kDeg - az_deg), 1.5) << "t = " << t;
+    EXPECT_EQ(regions.size(), 1u) << "t = " << t;
+  }
+}
+
 TEST(Segmentation, LocalMisregistrationOfStaticStructureIsNotMotion) {
   // Parallax: a near static object shifts against the far background while the head turns; here a
   // 30°×20° patch of the frame is displaced by 1–2 px relative to the rest, differently every frame.
