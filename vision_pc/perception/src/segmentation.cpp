@@ -412,12 +412,16 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
         }
       }
       const float* c = seen_gray.ptr<float>(i);
-      // Sort a buffer only if some pixel of the row reads it (mostly only the still one does).
+      // Sort a buffer only if some pixel of the row reads it (mostly only the still one does; a
+      // pixel with too few still samples reads the held background while it is young enough).
+      const float* hp = held_.ptr<float>(i);
+      const std::uint8_t* ha = held_age_.ptr<std::uint8_t>(i);
+      const auto held_usable = [&](std::size_t j) { return held_max > 0 && hp[j] == hp[j] && ha[j] <= held_max; };
       bool read_still = false, read_all = false;
       for (std::size_t j = 0; j < w; ++j) {
         if (!(c[j] == c[j])) continue;
         if (median_n_still_[j] >= need) read_still = true;
-        else if (median_n_all_[j] >= need) read_all = true;
+        else if (median_n_all_[j] >= need && !bootstrap && !held_usable(j)) read_all = true;
       }
       for (float* buf : {read_still ? median_still_.data() : nullptr, read_all ? median_all_.data() : nullptr}) {
         if (!buf) continue;
@@ -434,8 +438,6 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
       float* r = residual.ptr<float>(i);
       float* bg = background.ptr<float>(i);
       auto* u = usable.ptr<std::uint8_t>(i);
-      const float* hp = held_.ptr<float>(i);
-      const std::uint8_t* ha = held_age_.ptr<std::uint8_t>(i);
       for (std::size_t j = 0; j < w; ++j) {
         if (!(c[j] == c[j])) continue;
         const bool use_still = median_n_still_[j] >= need;
@@ -445,7 +447,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
         // an object stopped there): the value last seen there while still, if it is at most
         // held_background_frames old; only after that the median of all samples (which learns a
         // stopped object, and an object that is wider than its motion over N frames, too).
-        if (!use_still && held_max > 0 && hp[j] == hp[j] && ha[j] <= held_max) {
+        if (!use_still && held_usable(j)) {
           bg[j] = hp[j];
           r[j] = c[j] - hp[j];
           u[j] = 1;
