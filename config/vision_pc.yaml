@@ -31,7 +31,8 @@ segmentation:                        # perception.md: ego-motion prediction + ro
   threshold: 4.0                     # [1, 50] normalised residual (robust σ units) above which a pixel moves
   misregistration_px: 0.5            # [0, 5] panorama px; alignment tolerance in the normalisation (δ·|∇I|)
   history_frames: 8                  # [3, 15] frames in the background stack
-  min_history: 3                     # [1, 15] (≤ history_frames) frames needed before any decision
+  min_history: 3                     # [1, 15] (≤ history_frames) frames needed before a regular decision
+  bootstrap: true                    # decide the third frame by three-frame differencing (labels the first two too)
   close_px: 5                        # [1, 31] px; closing kernel (joins fragments of one object)
   open_px: 3                         # [1, 31] px; opening kernel (removes specks)
   min_area_px: 30                    # [1, 100000] panorama px; smallest region kept
@@ -45,6 +46,7 @@ segmentation:                        # perception.md: ego-motion prediction + ro
   illumination_fit_sigma: 2.0        # [0.5, 10] window rms residual (robust σ units) up to which light explains a change
   illumination_region_share: 0.6     # [0.05, 1] a flagged region light explains this share of is dropped whole
   static_change_share: 0.05          # [0, 0.5] a region with fewer of its pixels changed since t−1 is static (0: off)
+  held_background_frames: 24         # [0, 255] frames; too few still samples: a pixel's last still value up to this old is its background (0: off)
 
 matching:                            # 1-omni ↔ 3-omni region matching
   max_gap_deg: 2.0                   # [0.1, 10] deg; centroid rays must pass within this (epipolar constraint)

@@ -162,23 +162,26 @@ MotionSegmenter::MotionSegmenter(PanoramaSpec spec, cv::Mat valid, SegmentationC
 
 void MotionSegmenter::reset() {
   stack_.clear();
+  held_.release();
+  held_age_.release();
   last_gray_.release();
   seed_ = {};
 }
 
 namespace {
 constexpr float kUnseen = std::numeric_limits<float>::quiet_NaN();
+}  // namespace
 
-// |∇I| with unseen (NaN) pixels as 0 and the 360° wrap: the outline strength of the ghost tests.
 cv::Mat edge_magnitude(const cv::Mat& img) {
+  // cv::patchNaNs, not setTo(0, z != z): OpenCV's compare never matches NaN, so that mask was
+  // empty and a NaN's Sobel poisoned every outline sum it touched (the region was never a ghost).
   cv::Mat z = img.clone(), gx, gy, out;
-  z.setTo(0.f, z != z);
+  cv::patchNaNs(z, 0.0);
   wrap_sobel(z, gx, 1, 0, true);
   wrap_sobel(z, gy, 0, 1, true);
   cv::magnitude(gx, gy, out);
   return out;
 }
-}  // namespace
 
 std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eigen::Matrix3d& r_base_rig, bool known_pose,
                                              SegmentationStats* stats) {
@@ -201,6 +204,8 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     mask_ = cv::Mat::zeros(gray.size(), CV_8UC1);
     score_ = cv::Mat::zeros(gray.size(), CV_32FC1);
     stack_.push_front({seen_gray, cv::Mat::zeros(gray.size(), CV_8UC1)});
+    held_ = seen_gray.clone();
+    held_age_ = cv::Mat::zeros(gray.size(), CV_8UC1);
     last_gray_ = seen_gray;
     last_pose_ = r_base_rig;
     last_known_ = known_pose;
@@ -330,12 +335,32 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     }
   }
 
+  // The held background (the last value seen at each pixel while not moving, and its age in
+  // frames) moves with the stack: same map, same photometry.
+  if (!still) {
+    cv::Mat carried, carried_age;
+    carry_stack_frame(held_, lin_xy, lin_frac, inside_rows, g1, off, carried);
+    held_ = carried;
+    cv::remap(held_age_, carried_age, near_xy, cv::noArray(), cv::INTER_NEAREST, cv::BORDER_WRAP);
+    held_age_ = carried_age;
+  } else if (!same_light) {
+    held_ = held_ * g1 + off;
+  }
+
+  // Bootstrap at the third frame: the two stored frames were taken before any decision, so their
+  // moving masks are empty and a mover seen in them would enter the first medians (a ghost that
+  // trails it). Three-frame differencing labels all three: a pixel of frame k moves if it differs
+  // from both other frames. The stored frames get those masks (dilated, as a decision's would be),
+  // and frame t is decided against the still samples of the two, by the tests below.
+  const bool bootstrap = config_.bootstrap && stack_.size() == 2 && config_.min_history > 2;
+  if (bootstrap) label_first_frames(seen_gray);
+
   // 4. Background median (selective) and normalised residual.
   score_ = cv::Mat::zeros(gray.size(), CV_32FC1);
   mask_ = cv::Mat::zeros(gray.size(), CV_8UC1);
   cv::Mat background(gray.size(), CV_32FC1, cv::Scalar(kUnseen));
   double noise_sigma = config_.motion.min_sigma;  // robust σ of cur − background (grey levels)
-  if (static_cast<int>(stack_.size()) >= config_.min_history) {
+  if (static_cast<int>(stack_.size()) >= config_.min_history || bootstrap) {
     cv::Mat residual(gray.size(), CV_32FC1, cv::Scalar(0)), usable(gray.size(), CV_8UC1, cv::Scalar(0));
     // Per-pixel medians of ≤ 15 samples, a row at a time: the still samples (and, where fewer than
     // min_history are still, all samples) go into per-slot rows with +∞ for the missing ones, a
@@ -348,7 +373,8 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     median_all_.resize(slots * w);
     median_n_still_.resize(w);
     median_n_all_.resize(w);
-    const int need = config_.min_history;
+    const int need = bootstrap ? 1 : config_.min_history;
+    const int held_max = config_.held_background_frames;
     int* const n_all = median_n_all_.data();
     int* const n_still = median_n_still_.data();
     for (int i = 0; i < gray.rows; ++i) {
@@ -378,12 +404,16 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
         }
       }
       const float* c = seen_gray.ptr<float>(i);
-      // Sort a buffer only if some pixel of the row reads it (mostly only the still one does).
+      // Sort a buffer only if some pixel of the row reads it (mostly only the still one does; a
+      // pixel with too few still samples reads the held background while it is young enough).
+      const float* hp = held_.ptr<float>(i);
+      const std::uint8_t* ha = held_age_.ptr<std::uint8_t>(i);
+      const auto held_usable = [&](std::size_t j) { return held_max > 0 && hp[j] == hp[j] && ha[j] <= held_max; };
       bool read_still = false, read_all = false;
       for (std::size_t j = 0; j < w; ++j) {
         if (!(c[j] == c[j])) continue;
         if (median_n_still_[j] >= need) read_still = true;
-        else if (median_n_all_[j] >= need) read_all = true;
+        else if (median_n_all_[j] >= need && !bootstrap && !held_usable(j)) read_all = true;
       }
       for (float* buf : {read_still ? median_still_.data() : nullptr, read_all ? median_all_.data() : nullptr}) {
         if (!buf) continue;
@@ -404,7 +434,17 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
         if (!(c[j] == c[j])) continue;
         const bool use_still = median_n_still_[j] >= need;
         const int n = use_still ? median_n_still_[j] : median_n_all_[j];
-        if (n < need) continue;
+        if (n < need || (bootstrap && !use_still)) continue;  // bootstrap: moving in both stored frames
+        // Too few still samples (a wide or slow mover covered the pixel in most stored frames, or
+        // an object stopped there): the value last seen there while still, if it is at most
+        // held_background_frames old; only after that the median of all samples (which learns a
+        // stopped object, and an object that is wider than its motion over N frames, too).
+        if (!use_still && held_usable(j)) {
+          bg[j] = hp[j];
+          r[j] = c[j] - hp[j];
+          u[j] = 1;
+          continue;
+        }
         const float* sorted = (use_still ? median_still_.data() : median_all_.data()) + j;
         const auto at = [&](int k) { return sorted[static_cast<std::size_t>(k) * w]; };
         const float med = n % 2 ? at(n / 2) : 0.5f * (at(n / 2 - 1) + at(n / 2));
@@ -447,7 +487,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     if (config_.shadow_ncc > 0) suppress_illumination(seen_gray, background, mask_);
     if (config_.illumination_window_px > 1) suppress_local_illumination(seen_gray, background, sigma, mask_);
   }
-  cv::Mat ghosts, cur_edge, bg_edge;
+  cv::Mat ghosts, fused_ghosts, cur_edge, bg_edge;
   if (config_.ghost_edge_ratio > 0 && cv::countNonZero(mask_) > 0) {
     clean_mask(mask_, config_.close_px, config_.open_px);
     cur_edge = edge_magnitude(seen_gray);
@@ -459,9 +499,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
       cur_edge = edge_magnitude(seen_gray);
       bg_edge = edge_magnitude(background);
     }
-    cv::Mat fused = remove_fused_ghosts(seen_gray, noise_sigma, cur_edge, bg_edge, mask_);
-    if (ghosts.empty()) ghosts = fused;
-    else cv::bitwise_or(ghosts, fused, ghosts);
+    fused_ghosts = remove_fused_ghosts(seen_gray, noise_sigma, cur_edge, bg_edge, mask_);
   }
   // Static regions leave the output but stay out of the background (they are stored as moving):
   // a mover that only paused (an oscillation's turning point) must not be learnt, and one that
@@ -485,11 +523,34 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     stored_mask = mask_.clone();
   }
   if (!stopped.empty()) cv::bitwise_or(stored_mask, stopped, stored_mask);
+  // Fused ghosts leave the output but are not absorbed: on a mover whose interior repeats with its
+  // motion (a checkered shirt moving by its period, hil.eval case 2) the split can take the mover's
+  // interior for the place it left, and absorbing that puts the mover into every stored frame and
+  // the held background, a ghost that then trails it. Stored as moving, a true fused ghost is split
+  // off again while it lasts and is learnt by the fallbacks (held background, then the median of
+  // all samples), as a stopped object is.
+  if (!fused_ghosts.empty()) cv::bitwise_or(stored_mask, fused_ghosts, stored_mask);
   if (!ghosts.empty() && cv::countNonZero(ghosts) > 0) {
     // Absorb ghosts: where an object left, the background is what the camera sees now.
     for (auto& entry : stack_) {
       seen_gray.copyTo(entry.gray, ghosts);
       entry.moving.setTo(0, ghosts);
+    }
+  }
+  // The held background takes frame t where it is stored as not moving (or is a ghost's place).
+  for (int i = 0; i < seen_gray.rows; ++i) {
+    const float* c = seen_gray.ptr<float>(i);
+    const std::uint8_t* sm = stored_mask.ptr<std::uint8_t>(i);
+    const std::uint8_t* gh = ghosts.empty() ? nullptr : ghosts.ptr<std::uint8_t>(i);
+    float* hp = held_.ptr<float>(i);
+    std::uint8_t* ha = held_age_.ptr<std::uint8_t>(i);
+    for (int j = 0; j < seen_gray.cols; ++j) {
+      if (c[j] == c[j] && (!sm[j] || (gh && gh[j]))) {
+        hp[j] = c[j];
+        ha[j] = 0;
+      } else if (ha[j] < 255) {
+        ++ha[j];
+      }
     }
   }
   stack_.push_front({seen_gray, stored_mask});
@@ -499,6 +560,75 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   last_known_ = known_pose;
   if (stats) stats->regions_ms += elapsed_ms(t0);
   return regions;
+}
+
+void MotionSegmenter::label_first_frames(const cv::Mat& cur) {
+  // stack_[0] = frame t−1, stack_[1] = frame t−2, both carried into frame t. Noise: robust σ of the
+  // t − (t−1) difference; a pair differs where |a − b| > threshold·√(σ_d² + (δ·|∇I|)²).
+  const cv::Mat& f1 = stack_[0].gray;
+  const cv::Mat& f0 = stack_[1].gray;
+  std::vector<float> diffs;
+  diffs.reserve(cur.total() / 4);
+  for (int i = 0; i < cur.rows; i += 2) {
+    const float* c = cur.ptr<float>(i);
+    const float* p = f1.ptr<float>(i);
+    for (int j = 0; j < cur.cols; j += 2) {
+      const float d = std::fabs(c[j] - p[j]);
+      if (d == d) diffs.push_back(d);
+    }
+  }
+  double sigma_d = config_.motion.min_sigma;
+  if (diffs.size() > 16) {
+    auto mid = diffs.begin() + static_cast<std::ptrdiff_t>(diffs.size() / 2);
+    std::nth_element(diffs.begin(), mid, diffs.end());
+    sigma_d = std::max(sigma_d, 1.4826 * static_cast<double>(*mid));
+  }
+  const auto s2 = static_cast<float>(sigma_d * sigma_d);
+  const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
+  const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
+  cv::Mat m0 = cv::Mat::zeros(cur.size(), CV_8UC1), m1 = m0.clone();
+  for (int i = 0; i < cur.rows; ++i) {
+    const float* c = cur.ptr<float>(i);
+    const float* a = f0.ptr<float>(i);
+    const float* b = f1.ptr<float>(i);
+    const float* g2 = gradient_noise_.ptr<float>(i);
+    auto* o0 = m0.ptr<std::uint8_t>(i);
+    auto* o1 = m1.ptr<std::uint8_t>(i);
+    for (int j = 0; j < cur.cols; ++j) {
+      const float lim = thr2 * (s2 + delta2 * g2[j]);
+      const float d01 = a[j] - b[j], d0c = a[j] - c[j], d1c = b[j] - c[j];
+      // NaN (unseen) compares false: not labelled moving.
+      o0[j] = d01 * d01 > lim && d0c * d0c > lim ? 255 : 0;
+      o1[j] = d01 * d01 > lim && d1c * d1c > lim ? 255 : 0;
+    }
+  }
+  for (cv::Mat* m : {&m0, &m1}) {
+    clean_mask(*m, config_.close_px, config_.open_px);
+    if (config_.moving_dilate_px > 0) {
+      const int k = 2 * config_.moving_dilate_px + 1;
+      cv::dilate(*m, *m, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
+    }
+  }
+  cv::bitwise_or(stack_[1].moving, m0, stack_[1].moving);
+  cv::bitwise_or(stack_[0].moving, m1, stack_[0].moving);
+  // The held background took both frames whole: where t−1 moved it is t−2's value if that was
+  // still, else nothing.
+  for (int i = 0; i < cur.rows; ++i) {
+    const float* a = f0.ptr<float>(i);
+    const auto* o0 = m0.ptr<std::uint8_t>(i);
+    const auto* o1 = m1.ptr<std::uint8_t>(i);
+    float* hp = held_.ptr<float>(i);
+    std::uint8_t* ha = held_age_.ptr<std::uint8_t>(i);
+    for (int j = 0; j < cur.cols; ++j) {
+      if (!o1[j]) continue;
+      if (o0[j]) {
+        hp[j] = kUnseen;
+      } else {
+        hp[j] = a[j];
+        ha[j] = 1;
+      }
+    }
+  }
 }
 
 cv::Mat MotionSegmenter::remove_ghosts(const cv::Mat& cur_edge, const cv::Mat& bg_edge, cv::Mat& mask) const {

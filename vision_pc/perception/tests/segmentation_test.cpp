@@ -38,8 +38,8 @@ TEST(Segmentation, StaticHeadFindsTheMoverAtItsCurrentPosition) {
   for (int t = 0; t < 10; ++t) {
     regions = seg.process(w.frame(Eigen::Matrix3d::Identity(), {{(20 + 4.0 * t) * kDeg, 5 * kDeg, 5 * kDeg}}),
                           Eigen::Matrix3d::Identity(), true);
-    if (t < SegmentationConfig{}.min_history) {
-      EXPECT_TRUE(regions.empty()) << "decided before min_history";
+    if (t < 2) {
+      EXPECT_TRUE(regions.empty()) << "decided before three frames were seen";
     }
   }
   ASSERT_EQ(regions.size(), 1u);
@@ -47,6 +47,36 @@ TEST(Segmentation, StaticHeadFindsTheMoverAtItsCurrentPosition) {
   EXPECT_NEAR(regions[0].azimuth_rad / kDeg, 56.0, 1.0);
   EXPECT_NEAR(regions[0].elevation_rad / kDeg, 5.0, 1.0);
   EXPECT_GT(regions[0].motion, SegmentationConfig{}.threshold);
+}
+
+TEST(Segmentation, BootstrapDecidesTheThirdFrameAndKeepsTheFirstFramesMoversOutOfTheMedian) {
+  // Frames 0 and 1 are stored before any decision. Three-frame differencing at frame 2 labels the
+  // mover in all three, so frame 2 is decided (the disk where it is, no region where it was) and the
+  // first medians at frames 3 and 4 do not hold it (no ghost fused to it, which would pull the
+  // region back toward the start).
+  World w;
+  for (const bool bootstrap : {true, false}) {
+    SegmentationConfig cfg;
+    cfg.bootstrap = bootstrap;
+    MotionSegmenter seg(w.spec, w.valid, cfg);
+    for (int t = 0; t < 5; ++t) {
+      // 5°/frame, radius 4°: the first positions overlap, and every pixel of frame 2's disk is
+      // background in one of frames 0 and 1 (what can be decided from two stored frames).
+      const double az_deg = 20 + 5.0 * t;
+      const auto regions = seg.process(w.frame(Eigen::Matrix3d::Identity(), {{az_deg * kDeg, 5 * kDeg, 4 * kDeg}}),
+                                       Eigen::Matrix3d::Identity(), true);
+      if (t < 2) continue;
+      if (!bootstrap) {
+        if (t == 2) {
+          EXPECT_TRUE(regions.empty()) << "without the bootstrap nothing is decided before min_history";
+        }
+        continue;
+      }
+      ASSERT_EQ(regions.size(), 1u) << "t = " << t;
+      EXPECT_NEAR(regions[0].azimuth_rad / kDeg, az_deg, 1.0) << "t = " << t;
+      EXPECT_NEAR(regions[0].elevation_rad / kDeg, 5.0, 1.0) << "t = " << t;
+    }
+  }
 }
 
 TEST(Segmentation, HeadPitchIsCompensatedFromJointStates) {
@@ -172,6 +202,50 @@ TEST(Segmentation, ObjectThatStopsIsNoLongerReportedAsMoving) {
   for (int t = 9; t < 12; ++t) EXPECT_EQ(counts[static_cast<std::size_t>(t)], 0u) << "stopped since t = 7, reported at t = " << t;
 }
 
+TEST(Segmentation, WideMoverTurningSlowlyDoesNotLearnItselfIntoTheBackground) {
+  // A person pacing near the head: a disk much wider than its motion per frame slows down at its
+  // turning point, so its inner pixels are covered in all N stored frames; the median of all
+  // samples there is the disk itself, which then trails the returning mover as a fused ghost
+  // (the region is shifted, or judged a ghost whole). The held background keeps the wall seen
+  // there before, so the returning disk is found where it is.
+  World w;
+  MotionSegmenter seg(w.spec, w.valid, SegmentationConfig{});
+  int found = 0, checked = 0;
+  for (int t = 0; t < 27; ++t) {
+    // 3°/frame from −6° to 30° (t = 12), 10 frames within ±1° of 31° (the turning point), back at
+    // 3°/frame; the first frames (stored before any decision) stay clear of where it is checked.
+    const double az_deg = t <= 12 ? -6.0 + 3.0 * t : (t <= 22 ? 31.0 + (t % 3 == 0 ? 0.0 : (t % 2 ? 1.0 : -1.0))
+                                                               : 31.0 - 3.0 * (t - 22));
+    const auto regions = seg.process(w.frame(Eigen::Matrix3d::Identity(), {{az_deg * kDeg, 0.0, 8 * kDeg}}),
+                                     Eigen::Matrix3d::Identity(), true);
+    if (t < 24) continue;
+    ++checked;
+    if (regions.size() == 1 && std::fabs(regions[0].azimuth_rad / kDeg - az_deg) < 2.0) ++found;
+    for (const auto& r : regions) EXPECT_LT(std::fabs(r.azimuth_rad / kDeg - az_deg), 2.0) << "t = " << t;
+  }
+  EXPECT_EQ(found, checked) << "the returning disk alone, where it is";
+}
+
+TEST(Segmentation, PlaceAnObjectLeftStaysOutOfTheOutputWhileNotAbsorbed) {
+  // An object at rest for 10 frames (learnt into the background) starts moving: the place it
+  // left is a ghost fused to it. The fused-ghost split drops that part every frame; it is kept out
+  // of the background (stored as moving) rather than absorbed, since on a real mover's periodic
+  // interior (a checkered shirt moving by its period) the split can be wrong, and absorbing puts
+  // the mover into the background. So the ghost must not come back as a region of its own.
+  // (This guards the change; it passes with absorption too: no synthetic mover found so far makes
+  // the split misjudge a mover's interior as on hil.eval's case 2, see docs/perception.md.)
+  World w;
+  MotionSegmenter seg(w.spec, w.valid, SegmentationConfig{});
+  for (int t = 0; t < 24; ++t) {
+    const double az_deg = t < 10 ? -30.0 : -30.0 + 3.0 * (t - 9);
+    const auto regions = seg.process(w.frame(Eigen::Matrix3d::Identity(), {{az_deg * kDeg, 0.0, 6 * kDeg}}),
+                                     Eigen::Matrix3d::Identity(), true);
+    if (t < 16) continue;  // the first frames of the motion: the region is the disk and a trailing part of its rest place
+    for (const auto& r : regions) EXPECT_LT(std::fabs(r.azimuth_rad / kDeg - az_deg), 1.5) << "t = " << t;
+    EXPECT_EQ(regions.size(), 1u) << "t = " << t;
+  }
+}
+
 TEST(Segmentation, LocalMisregistrationOfStaticStructureIsNotMotion) {
   // Parallax: a near static object shifts against the far background while the head turns; here a
   // 30°×20° patch of the frame is displaced by 1–2 px relative to the rest, differently every frame.
@@ -187,6 +261,21 @@ TEST(Segmentation, LocalMisregistrationOfStaticStructureIsNotMotion) {
     regions += seg.process(f, Eigen::Matrix3d::Identity(), true).size();
   }
   EXPECT_EQ(regions, 0u);
+}
+
+TEST(Segmentation, EdgeMagnitudeTreatsUnseenPixelsAsZero) {
+  // The ghost tests sum outline strengths along a region's boundary: one NaN there (a background
+  // pixel with too few samples, next to the mirror ring) made the sum NaN and the test false.
+  cv::Mat img(20, 40, CV_32FC1, cv::Scalar(100.f));
+  img(cv::Rect(10, 5, 10, 10)).setTo(160.f);
+  cv::Mat zeroed = img.clone();
+  zeroed(cv::Rect(25, 8, 3, 3)).setTo(0.f);
+  img(cv::Rect(25, 8, 3, 3)).setTo(std::numeric_limits<float>::quiet_NaN());
+  const cv::Mat got = edge_magnitude(img), want = edge_magnitude(zeroed);
+  ASSERT_EQ(got.type(), CV_32FC1);
+  EXPECT_TRUE(cv::checkRange(got)) << "NaN or Inf in the outline strength";
+  EXPECT_EQ(cv::norm(got, want, cv::NORM_INF), 0.0);
+  EXPECT_GT(got.at<float>(10, 10), 10.f);  // the square's outline is there
 }
 
 TEST(Segmentation, BatcherNetworkSortsEveryInputOfEachSize) {

@@ -10,7 +10,9 @@
 //   4. background = per-pixel median of the stack, over the samples that were not moving when stored
 //      (selective update: no "ghost" where an object was, unlike frame differencing); where fewer than
 //      min_history such samples remain (an object that stopped), all samples are used, so a stopped
-//      object joins the background after ≈ N/2 frames;
+//      object joins the background after ≈ N/2 frames — unless the pixel's last still value (the held
+//      background) is at most held_background_frames old: then that is used, so a wide or slow mover
+//      (a person pacing near the head, at its turning point) does not put itself into the background;
 //   5. normalised residual n = |cur − bg| / √(σ² + (δ·|∇I|)²) (misregistration of δ px leaves ≈ δ·|∇I|),
 //      moving where n > threshold; morphology, connected components (the 360° seam is joined).
 //   6. ghosts (an object that was background and left): its outline is in the background, not in
@@ -54,6 +56,8 @@ struct SegmentationConfig {
   double illumination_fit_sigma = 2.0; // window rms residual (robust σ units) up to which light explains a change
   double illumination_region_share = 0.6;  // a region light explains this much of is dropped whole
   double static_change_share = 0.05;  // a region with fewer pixels changed since t−1 is static: absorbed (0 disables)
+  bool bootstrap = true;              // decide from the third frame on, labelling the first two by three-frame differencing
+  int held_background_frames = 24;    // fewer than min_history still samples: the last still value up to this old, frames (0 disables)
 };
 
 struct Region {
@@ -90,6 +94,10 @@ std::vector<std::pair<int, int>> batcher_network(int n);
 void carry_stack_frame(const cv::Mat& src, const cv::Mat& xy, const cv::Mat& frac, const cv::Mat& inside, float gain,
                        float offset, cv::Mat& dst);
 
+// |∇I| (3×3 Sobel, 360° wrap) of a CV_32FC1 panorama with unseen (NaN) pixels as 0: the outline
+// strength of the ghost tests; finite everywhere.
+cv::Mat edge_magnitude(const cv::Mat& img);
+
 // Morphological clean-up with horizontal wrap (close then open).
 void clean_mask(cv::Mat& mask, int close_px, int open_px);
 
@@ -98,7 +106,8 @@ class MotionSegmenter {
   MotionSegmenter(PanoramaSpec spec, cv::Mat valid, SegmentationConfig config);
   // Feeds panorama t (CV_8UC3, BGR) with the rig orientation in the base frame at its time
   // (R_BR = R_BH · R_HR; pass `known_pose` false when no joint state was available: then only the
-  // image-based dominant motion is compensated). Returns the regions moving at t (none until
+  // image-based dominant motion is compensated). Returns the regions moving at t (none for the
+  // first two frames; the third is decided by the bootstrap, with `bootstrap`, else none until
   // `min_history` frames were seen).
   std::vector<Region> process(const cv::Mat& pano_bgr, const Eigen::Matrix3d& r_base_rig, bool known_pose,
                               SegmentationStats* stats = nullptr);
@@ -114,6 +123,7 @@ class MotionSegmenter {
   void suppress_misregistration(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
   void suppress_local_illumination(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
   cv::Mat remove_ghosts(const cv::Mat& cur_edge, const cv::Mat& bg_edge, cv::Mat& mask) const;
+  void label_first_frames(const cv::Mat& cur);
 
   PanoramaSpec spec_;
   cv::Mat valid_;
@@ -123,6 +133,7 @@ class MotionSegmenter {
     cv::Mat moving;  // CV_8UC1, the (dilated) moving mask it had: not background there
   };
   std::deque<Past> stack_;
+  cv::Mat held_, held_age_;    // last value seen while not moving (CV_32FC1, NaN = none), its age in frames (CV_8UC1, saturating)
   cv::Mat last_gray_;          // frame t−1 as seen (NaN outside the mirror)
   Eigen::Matrix3d last_pose_ = Eigen::Matrix3d::Identity();
   bool last_known_ = false;
