@@ -32,15 +32,17 @@ TEST(AppConfig, ShippedDefaultLoadsAndMatchesBuiltInDefaults) {
   EXPECT_EQ(c.controller.watchdog.feedback_timeout_cycles, 3);
 }
 
+// The loader's error text for a config given as YAML text (file name "t.yaml"), or "no error".
+std::string error_of(const std::string& yaml) {
+  try {
+    load_config_text(yaml, "t.yaml");
+  } catch (const config::ConfigError& e) {
+    return std::string(e.what());
+  }
+  return std::string("no error");
+}
+
 TEST(AppConfig, ErrorsNameTheKeyAndLine) {
-  auto error_of = [](const std::string& yaml) {
-    try {
-      load_config_text(yaml, "t.yaml");
-    } catch (const config::ConfigError& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
   EXPECT_NE(error_of("pid:\n  a: {kp_v_per_rad: -1}\n").find("pid.a.kp_v_per_rad"), std::string::npos);
   EXPECT_NE(error_of("pid:\n  a: {kpp: 1}\n").find("unknown key 'pid.a.kpp'"), std::string::npos);
   const std::string nyq = error_of("control:\n  period_us: 2000\npid:\n  a: {d_cutoff_hz: 300}\n");
@@ -53,14 +55,6 @@ TEST(AppConfig, ErrorsNameTheKeyAndLine) {
 }
 
 TEST(AppConfig, YawFlagSearchMustReachTheEdgeFromAnywhereInTheYawRange) {
-  auto error_of = [](const std::string& yaml) {
-    try {
-      load_config_text(yaml, "t.yaml");
-    } catch (const config::ConfigError& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
   // The edge moved to 20° with the shipped 100° search: 110° are needed from -90°.
   const std::string moved = error_of("homing:\n  yaw_flag_edge_deg: 20\n  yaw_flag_search_deg: 100\n");
   EXPECT_NE(moved.find("t.yaml: key 'homing.yaw_flag_search_deg' (line 3)"), std::string::npos) << moved;
