@@ -530,6 +530,17 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   // off again while it lasts and is learnt by the fallbacks (held background, then the median of
   // all samples), as a stopped object is.
   if (!fused_ghosts.empty()) cv::bitwise_or(stored_mask, fused_ghosts, stored_mask);
+  // A ghost is absorbed only once it is static (changed since t−1 in fewer than
+  // static_change_share of its pixels): a mover whose outline the background also holds (its own
+  // copy a few pixels behind, e.g. a striped body moving along its stripes, which its first frames
+  // took in) passes the outline test too, and absorbing it writes it into every stored frame — the
+  // next frame's background then holds it again, one step behind. A changed ghost leaves the
+  // output and is stored as moving; a true one is absorbed the next frame, when it no longer changes.
+  if (!ghosts.empty() && config_.static_change_share > 0 && cv::countNonZero(ghosts) > 0) {
+    cv::Mat changed_ghosts = ghosts.clone();
+    ghosts = remove_static_regions(seen_gray, noise_sigma, changed_ghosts);
+    cv::bitwise_or(stored_mask, changed_ghosts, stored_mask);
+  }
   if (!ghosts.empty() && cv::countNonZero(ghosts) > 0) {
     // Absorb ghosts: where an object left, the background is what the camera sees now.
     for (auto& entry : stack_) {

@@ -246,6 +246,41 @@ TEST(Segmentation, PlaceAnObjectLeftStaysOutOfTheOutputWhileNotAbsorbed) {
   }
 }
 
+TEST(Segmentation, BodyStripedAlongItsMotionIsNotLearntAsAGhost) {
+  // hil.eval case 2's far person A: a body with horizontal stripes walking sideways in front of a
+  // horizontally striped wall, wider (15 px) than its motion per frame (3 px). Its interior does
+  // not change from frame to frame, so the first frames (and any frame that flags only its edges)
+  // put it into the stack; a region found next, with the body's own copy a few pixels behind in
+  // the background, can pass the ghost test. Absorbed, it is written into every stored frame and
+  // the body is lost frame after frame (without the rule: found in 1 of the 12 frames checked);
+  // a ghost is absorbed only once it is static.
+  World w;
+  const cv::Mat base = w.frame(Eigen::Matrix3d::Identity(), {});
+  const auto frame = [&](int left_px) {
+    cv::Mat f(base.size(), CV_8UC3);
+    for (int i = 0; i < f.rows; ++i)
+      for (int j = 0; j < f.cols; ++j) {
+        const bool body = j >= left_px && j < left_px + 15 && i >= 30 && i < 70;
+        const int stripe = body ? ((i / 3) % 2 ? 60 : 35) : ((i / 4) % 2 ? 200 : 130);
+        const cv::Vec3b tx = base.at<cv::Vec3b>(i, j);  // a faint texture: the dominant-motion fit needs some
+        for (int c = 0; c < 3; ++c) f.at<cv::Vec3b>(i, j)[c] = cv::saturate_cast<std::uint8_t>(stripe + (tx[c] - 128) / 8);
+      }
+    return f;
+  };
+  MotionSegmenter seg(w.spec, w.valid, SegmentationConfig{});
+  int found = 0, checked = 0;
+  for (int t = 0; t < 24; ++t) {
+    const int left_px = 60 + 3 * t;
+    const auto regions = seg.process(frame(left_px), Eigen::Matrix3d::Identity(), true);
+    if (t < 12) continue;  // the first frames' copies of the body have left the stack
+    ++checked;
+    const double centre_deg = w.spec.col_to_azimuth(left_px + 7.0) / kDeg;
+    for (const auto& r : regions)
+      if (std::fabs(r.azimuth_rad / kDeg - centre_deg) < 3.0 && r.area_px >= 0.5 * 15 * 40) ++found;
+  }
+  EXPECT_EQ(found, checked) << "the body (at least half of it), where it is, in every frame from t = 12";
+}
+
 TEST(Segmentation, LocalMisregistrationOfStaticStructureIsNotMotion) {
   // Parallax: a near static object shifts against the far background while the head turns; here a
   // 30°×20° patch of the frame is displaced by 1–2 px relative to the rest, differently every frame.
