@@ -16,7 +16,8 @@
 //   5. normalised residual n = |cur − bg| / √(σ² + (δ·|∇I|)²) (misregistration of δ px leaves ≈ δ·|∇I|),
 //      moving where n > threshold; morphology, connected components (the 360° seam is joined).
 //   6. ghosts (an object that was background and left): its outline is in the background, not in
-//      frame t — removed and absorbed into the background at once;
+//      frame t — removed, and absorbed into the background once static (unchanged since t−1: a
+//      mover whose own copy the background holds a few pixels behind can pass the outline test);
 //   7. illumination, not motion: a flagged pixel whose 5×5 neighbourhood keeps its texture
 //      (normalised cross-correlation with the background ≥ shadow_ncc) while its brightness changed
 //      by a factor in [1/shadow_ratio_max, shadow_ratio_max] is a shadow or a local lighting change.
