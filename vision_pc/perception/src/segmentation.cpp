@@ -522,6 +522,24 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   } else {
     stored_mask = mask_.clone();
   }
+  // A slow mover overlaps its own earlier positions, and stored frames that did not flag all of it
+  // (the bootstrap's differencing, or a partial region) hold that part as still: the next medians
+  // then pull its region back toward where it was. Inside a region found at t, a stored sample
+  // that equals frame t (within threshold·σ) is taken for the mover's copy and relabelled moving,
+  // so the background there comes from the other samples (a background sample that matches the
+  // mover by chance is lost too; the mover is not detectable against it there anyway).
+  {
+    const auto lim = static_cast<float>(config_.threshold * noise_sigma);
+    for (auto& entry : stack_)
+      for (int i = 0; i < seen_gray.rows; ++i) {
+        const float* c = seen_gray.ptr<float>(i);
+        const float* v = entry.gray.ptr<float>(i);
+        const std::uint8_t* sm = stored_mask.ptr<std::uint8_t>(i);
+        std::uint8_t* mv = entry.moving.ptr<std::uint8_t>(i);
+        for (int j = 0; j < seen_gray.cols; ++j)
+          if (sm[j] && std::fabs(v[j] - c[j]) <= lim) mv[j] = 255;
+      }
+  }
   if (!stopped.empty()) cv::bitwise_or(stored_mask, stopped, stored_mask);
   // Fused ghosts leave the output but are not absorbed: on a mover whose interior repeats with its
   // motion (a checkered shirt moving by its period, hil.eval case 2) the split can take the mover's

@@ -281,6 +281,27 @@ TEST(Segmentation, BodyStripedAlongItsMotionIsNotLearntAsAGhost) {
   EXPECT_EQ(found, checked) << "the body (at least half of it), where it is, in every frame from t = 12";
 }
 
+TEST(Segmentation, SlowMoverIsNotPulledBackByItsOwnStoredCopy) {
+  // A disk (r 6°) moving 1°/frame from the first frame overlaps its earlier positions, which the
+  // first frames' labels and partial regions leave in the stack as still: without relabelling the
+  // mover's copy in the stored frames (a stored sample inside a region found at t that equals
+  // frame t), its region trails it by 3.1–3.7° in frames 8–11 and is within 1.5° in 2 of the 8
+  // frames 6–13; with it, in 6 of 8.
+  World w;
+  MotionSegmenter seg(w.spec, w.valid, SegmentationConfig{});
+  int close = 0;
+  for (int t = 0; t < 14; ++t) {
+    const double azimuth_deg = 20 + 1.0 * t;
+    const auto regions = seg.process(w.frame(Eigen::Matrix3d::Identity(), {{azimuth_deg * kDeg, 5 * kDeg, 6 * kDeg}}),
+                                     Eigen::Matrix3d::Identity(), true);
+    if (t < 6) continue;
+    double best_deg = std::numeric_limits<double>::infinity();
+    for (const auto& r : regions) best_deg = std::min(best_deg, std::fabs(r.azimuth_rad / kDeg - azimuth_deg));
+    if (best_deg < 1.5) ++close;
+  }
+  EXPECT_GE(close, 6) << "frames 6-13 with a region within 1.5 deg of the disk";
+}
+
 TEST(Segmentation, LocalMisregistrationOfStaticStructureIsNotMotion) {
   // Parallax: a near static object shifts against the far background while the head turns; here a
   // 30°×20° patch of the frame is displaced by 1–2 px relative to the rest, differently every frame.
@@ -423,3 +444,4 @@ TEST(Panorama, FullFrameUnwarpAveragesTheBlockUnderEachRay) {
 
 }  // namespace
 }  // namespace panohead::perception
+
