@@ -49,6 +49,28 @@ TEST(Segmentation, StaticHeadFindsTheMoverAtItsCurrentPosition) {
   EXPECT_GT(regions[0].motion, SegmentationConfig{}.threshold);
 }
 
+TEST(Segmentation, TorsoAndFeetSixteenRowsApartAreOneRegion) {
+  // A walker's legs over a background of their own tone are not flagged (head_and_person_move frame
+  // 33, 3-omni: torso and feet two regions): they must stay one region, or the centroid is the
+  // torso's alone and no longer meets the other camera's ray. Disks of 6° at ±14° elevation, 1 px/°:
+  // their flagged extents are 16 rows apart.
+  const auto region_count = [](const SegmentationConfig& c) {
+    const World w;
+    MotionSegmenter seg(w.spec, w.valid, c);
+    std::vector<Region> regions;
+    for (int t = 0; t < 8; ++t) {
+      const double az = (20 + 4.0 * t) * kDeg;
+      regions = seg.process(w.frame(Eigen::Matrix3d::Identity(), {{az, 14 * kDeg, 6 * kDeg}, {az, -14 * kDeg, 6 * kDeg}}),
+                            Eigen::Matrix3d::Identity(), true);
+    }
+    return regions.size();
+  };
+  EXPECT_EQ(region_count(SegmentationConfig{}), 1u);
+  SegmentationConfig shorter;
+  shorter.vertical_close_px = 15;
+  EXPECT_EQ(region_count(shorter), 2u) << "the synthetic gap no longer tells the closing lengths apart";
+}
+
 TEST(Segmentation, BootstrapDecidesTheThirdFrameAndKeepsTheFirstFramesMoversOutOfTheMedian) {
   // Frames 0 and 1 are stored before any decision. Three-frame differencing at frame 2 labels the
   // mover in all three, so frame 2 is decided (the disk where it is, no region where it was) and the

@@ -47,7 +47,7 @@ struct SegmentationConfig {
   int open_px = 3;                // opening kernel (removes specks), pixels, odd
   int min_area_px = 30;           // smallest region kept, panorama pixels
   int valid_erode_px = 2;         // margin kept from the mirror ring's edges, pixels
-  int vertical_close_px = 15;     // extra vertical closing (joins a person's torso and legs), pixels
+  int vertical_close_px = 19;     // extra vertical closing (joins a person's torso and legs), pixels
   int moving_dilate_px = 2;       // moving mask dilation before it is excluded from the background
   double shadow_ncc = 0.85;       // texture kept above this NCC → illumination change (0 disables)
   double shadow_ratio_max = 3.0;  // brightness ratio range of an illumination change
