@@ -19,6 +19,15 @@ double elapsed_ms(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
 }
 
+// Robust noise σ from absolute differences (1.4826 × their median: the MAD of zero-mean Gaussian
+// noise), at least floor_sigma; with 16 samples or fewer, floor_sigma. Reorders abs_values.
+double mad_sigma(std::vector<float>& abs_values, double floor_sigma) {
+  if (abs_values.size() <= 16) return floor_sigma;
+  auto mid = abs_values.begin() + static_cast<std::ptrdiff_t>(abs_values.size() / 2);
+  std::nth_element(abs_values.begin(), mid, abs_values.end());
+  return std::max(floor_sigma, 1.4826 * static_cast<double>(*mid));
+}
+
 int find_root(std::vector<int>& parent, int x) {
   while (parent[static_cast<std::size_t>(x)] != x) {
     parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
@@ -462,11 +471,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
         if (u[j]) scratch.push_back(std::fabs(r[j]));
     }
     double& sigma = noise_sigma;
-    if (scratch.size() > 16) {
-      auto mid = scratch.begin() + static_cast<std::ptrdiff_t>(scratch.size() / 2);
-      std::nth_element(scratch.begin(), mid, scratch.end());
-      sigma = std::max(sigma, 1.4826 * static_cast<double>(*mid));
-    }
+    sigma = mad_sigma(scratch, sigma);
     const auto sigma2 = static_cast<float>(sigma * sigma);
     const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
     const auto thr = static_cast<float>(config_.threshold);
@@ -606,12 +611,7 @@ void MotionSegmenter::label_first_frames(const cv::Mat& cur) {
       if (d == d) diffs.push_back(d);
     }
   }
-  double sigma_d = config_.motion.min_sigma;
-  if (diffs.size() > 16) {
-    auto mid = diffs.begin() + static_cast<std::ptrdiff_t>(diffs.size() / 2);
-    std::nth_element(diffs.begin(), mid, diffs.end());
-    sigma_d = std::max(sigma_d, 1.4826 * static_cast<double>(*mid));
-  }
+  const double sigma_d = mad_sigma(diffs, config_.motion.min_sigma);
   const auto s2 = static_cast<float>(sigma_d * sigma_d);
   const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
   const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
