@@ -559,8 +559,7 @@ ControlOutput Controller::step(const ControlInput& in) {
       }
       // The yaw drive has no stops: its stop_pos bit is the home flag (docs/can_bus_design.md).
       const bool contact = d.stop_neg || (d.stop_pos && m != kMotorYaw);
-      const bool searching = mode_ == Mode::homing && (phase_ == HomingPhase::pitch_stop || phase_ == HomingPhase::roll_stop) &&
-                             m != kMotorYaw;
+      const bool searching = searching_stops() && m != kMotorYaw;
       if (contact && !stop_contact_[m] && active(mode_) && !searching) fault(FaultCode::stop_contact, m, 0.0, in.now_ns);
       stop_contact_[m] = contact;
       if (d.state == 3) drive_estop = true;
@@ -578,7 +577,7 @@ ControlOutput Controller::step(const ControlInput& in) {
       drive_faults_[m] = d.faults;
       tel_.current_a[m] = d.current_a;
       std::uint8_t fatal = kFatalDriveBits;
-      const bool searching = mode_ == Mode::homing && (phase_ == HomingPhase::pitch_stop || phase_ == HomingPhase::roll_stop);
+      const bool searching = searching_stops();
       if (!searching) fatal |= kStallBit;
       if ((d.faults & fatal) && active(mode_)) fault(FaultCode::drive_fault, m, d.faults, in.now_ns);
     }
@@ -624,7 +623,7 @@ ControlOutput Controller::step(const ControlInput& in) {
     const Vec3 phi_vel = Kinematics::joint_to_motor(q_ref_vel);
     const Vec3 phi = kin_.counts_to_motor({unwrap_[0].position(), unwrap_[1].position(), unwrap_[2].position()});
     const Vec3 ff = feedforward_v(phi_vel, Kinematics::joint_to_motor(q_ref_acc), q_ref);
-    const bool stop_search = direct && (phase_ == HomingPhase::pitch_stop || phase_ == HomingPhase::roll_stop);
+    const bool stop_search = searching_stops();
     for (int m = 0; m < kMotors; ++m) {
       out.voltage_v[m] = pid_update(cfg_.pid[m], pid_[m], phi_ref[m], phi_vel[m], phi[m], ff[m], dt);
       out.enable[m] = true;

@@ -206,6 +206,10 @@ class Controller {
   void fault(FaultCode code, int index, double value, std::int64_t now_ns);
   void enter(Mode m);
   void start_hold(HoldReason why);
+  // Homing drives pitch or roll onto its stop: contacts and stall are expected there, not faults.
+  bool searching_stops() const {
+    return mode_ == Mode::homing && (phase_ == HomingPhase::pitch_stop || phase_ == HomingPhase::roll_stop);
+  }
   void outputs_off(ControlOutput& out);
   bool fault_cause_present() const;
   void set_joint_targets(const Vec3& q, double max_velocity);
