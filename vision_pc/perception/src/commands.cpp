@@ -2,6 +2,7 @@
 // bad frames are reported and skipped, never a crash.
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <opencv2/imgcodecs.hpp>
@@ -104,6 +105,15 @@ int cmd_detect(int argc, char** argv) {
       std::cerr << prog << ": no frame pairs to process\n";
       return 1;
     }
+    const auto debug_dir = cli.value("debug-dir");
+    if (debug_dir) {
+      std::error_code ec;
+      std::filesystem::create_directories(*debug_dir, ec);
+      if (ec) {
+        std::cerr << prog << ": cannot create --debug-dir " << *debug_dir << ": " << ec.message() << "\n";
+        return 2;
+      }
+    }
     std::ofstream out(*cli.value("out"));
     if (!out) {
       std::cerr << prog << ": cannot write " << *cli.value("out") << "\n";
@@ -135,11 +145,12 @@ int cmd_detect(int argc, char** argv) {
         ++skipped;
         continue;
       }
-      if (auto dbg = cli.value("debug-dir")) {
+      if (debug_dir) {
         for (int c = 0; c < 2; ++c) {
           cv::Mat view = pipeline.last_panorama(c).clone();
           view.setTo(cv::Scalar(0, 0, 255), pipeline.last_mask(c));
-          cv::imwrite(*dbg + "/" + fp.name + (c == 0 ? "_cam1.png" : "_cam3.png"), view);
+          const std::string path = *debug_dir + "/" + fp.name + (c == 0 ? "_cam1.png" : "_cam3.png");
+          if (!cv::imwrite(path, view)) std::cerr << prog << ": frame " << fp.name << ": cannot write " << path << "\n";
         }
       }
       perception::write_frame_json(out, fp.name, r);

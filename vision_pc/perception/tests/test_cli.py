@@ -141,6 +141,21 @@ def test_corrupt_calibration_names_the_problem(tmp_path):
     assert "rig.yaml" in r.stderr and "a_m" in r.stderr
 
 
+def test_debug_dir_is_created_and_an_uncreatable_one_refused(spool, tmp_path, small_config):
+    dbg = tmp_path / "not" / "yet"   # created by detect, parents too
+    r = run("detect", "--calib", scaled_calib(tmp_path), "--cam1", spool / "cam1", "--cam3", spool / "cam3",
+            "--out", tmp_path / "o.jsonl", "--config", small_config, "--debug-dir", dbg)
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in dbg.iterdir())[:2] == ["000000_cam1.png", "000000_cam3.png"]
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    r = run("detect", "--calib", scaled_calib(tmp_path), "--cam1", spool / "cam1", "--cam3", spool / "cam3",
+            "--out", tmp_path / "o2.jsonl", "--config", small_config, "--debug-dir", blocker / "d")
+    assert r.returncode == 2
+    assert "--debug-dir" in r.stderr and str(blocker / "d") in r.stderr
+    assert not (tmp_path / "o2.jsonl").exists()
+
+
 def test_malformed_joint_states_are_refused(spool, tmp_path, small_config):
     js = tmp_path / "js.csv"
     js.write_text("stamp_s,yaw_rad,pitch_rad,roll_rad\n0,0,0,0\n0.1,abc,0,0\n")

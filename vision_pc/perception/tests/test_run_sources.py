@@ -80,8 +80,7 @@ def test_video_files_are_read_with_videocapture_stamped_with_their_frame_times(v
     # pair, the size of the 1-omni panorama (compared with detect's --debug-dir panoramas of the same frames).
     info = tool("info", video, tmp_path)
     assert info["opened"] and info["frames"] == len(lines) == FRAMES, info
-    dbg = tmp_path / "dbg"
-    dbg.mkdir()
+    dbg = tmp_path / "dbg"   # detect creates it
     d = subprocess.run([str(BIN), "detect", "--calib", str(_calib_of(cfg)), "--cam1", str(rendered / "cam1"),
                         "--cam3", str(rendered / "cam3"), "--out", str(tmp_path / "det.jsonl"),
                         "--config", str(cfg), "--debug-dir", str(dbg)], cwd=REPO, capture_output=True, text=True, timeout=180)
