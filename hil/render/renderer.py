@@ -166,7 +166,7 @@ class StereoRenderer:
             p_rig = R_BR.T @ (p_b - t_BR)
             az, el, depth = azimuth_elevation_depth(self.rig, p_rig)
             lin, ang = o.speeds(world.t)
-            entry = {"id": o.id, "name": o.name, "moving": bool(lin > 1e-3 or ang > 1e-3),
+            entry = {"id": o.id, "name": o.name, "moving": o.moved(world.t, 1.0 / sc.fps),
                      "speed_m_s": lin, "angular_speed_rad_s": ang,
                      "position_base_m": p_b.tolist(), "position_rig_m": p_rig.tolist(),
                      "azimuth_rad": az, "elevation_rad": el, "depth_m": depth, "pixels": {}}

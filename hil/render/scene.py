@@ -291,6 +291,16 @@ class SceneObject:
         ang = math.acos(max(-1.0, min(1.0, (np.trace(dR) - 1) / 2)))
         return float(np.linalg.norm(p1 - p0) / (2 * dt)), ang / (2 * dt)
 
+    def moved(self, t, interval_s) -> bool:
+        """Whether the object moved during the frame interval ending at t: its mean linear speed
+        over [t - interval_s, t] exceeds 1 mm/s or its mean angular speed 1 mrad/s.
+
+        This, not the instantaneous speed, is what a camera sampling every interval_s can see: a
+        ball that starts at t has not moved yet, one that stopped just before t has."""
+        (R0, p0), (R1, p1) = self.pose(t - interval_s), self.pose(t)
+        ang = math.acos(max(-1.0, min(1.0, (np.trace(R1 @ R0.T) - 1) / 2)))
+        return bool(np.linalg.norm(p1 - p0) > 1e-3 * interval_s or ang > 1e-3 * interval_s)
+
 
 @dataclasses.dataclass
 class LightSpec:

@@ -136,6 +136,31 @@ def test_bad_scenarios_name_file_and_key(tmp_path, extra, message):
     assert str(p) in str(e.value) or "s.yaml" in str(e.value)
 
 
+def test_moving_means_moved_since_the_previous_frame(tmp_path, small):
+    """Ground truth "moving" = moved during the frame interval ending at the frame (what a camera at
+    the frame rate sees): a ball starting exactly at a frame's instant is not moving there (it is
+    where it was a frame earlier), and a ball that stopped between two frames is moving in the
+    second; a swing whose poses repeat on consecutive frames is not moving on the repeat."""
+    sc = load_scenario(_write(tmp_path, BASE.replace("frames: 3", "frames: 12") + (
+        "objects:\n"
+        "  - {id: 30, name: ball, shape: {type: sphere, radius_m: 0.1, material: ball}, motion: {type: waypoints,"
+        " times_s: [0.5, 1.2], positions_m: [[1.6, -1.3, -1.1], [1.6, 1.3, -1.1]], ease: false}}\n"
+        "  - {id: 31, name: arm, shape: {type: capsule, radius_m: 0.05, length_m: 0.5, material: ball}, motion:"
+        " {type: swing, pivot_m: [1.1, 1.3, 0.0], offset_m: [0, 0, -0.3], axis: [1, 0, 0], amplitude_deg: 60,"
+        " period_s: 1.0}}\n")))
+    ball, arm = sc.objects[-2], sc.objects[-1]
+    dt = 1.0 / sc.fps
+    moving = [ball.moved(sc.stamp_s(f), dt) for f in range(sc.frames)]
+    assert sc.stamp_s(3) == pytest.approx(0.5) and ball.speeds(sc.stamp_s(3))[0] > 1.0   # starts now
+    assert moving[:4] == [False] * 4 and all(moving[4:9])            # frames 4-8: t - dt < 1.2 s
+    assert ball.speeds(sc.stamp_s(8))[0] == 0.0 and not any(moving[9:])   # stopped at 1.2 s, 7 < 1.2 s < 8
+    # the 1 s swing at 6 fps: frames 1 and 2 are the same pose (sin 60° = sin 120°)
+    assert np.allclose(arm.pose(sc.stamp_s(1))[1], arm.pose(sc.stamp_s(2))[1])
+    assert arm.moved(sc.stamp_s(1), dt) and not arm.moved(sc.stamp_s(2), dt) and arm.moved(sc.stamp_s(3), dt)
+    for f in (3, 8, 9):   # the renderer's ground truth says the same
+        assert next(o for o in small.render_frame(sc, f).objects if o["id"] == 30)["moving"] is moving[f]
+
+
 def test_head_from_csv(tmp_path):
     csv = tmp_path / "js.csv"
     csv.write_text("stamp_s,yaw_rad,pitch_rad,roll_rad\n0,0,0,0\n1,0.5,0.1,0\n")
