@@ -1,6 +1,10 @@
 # Paper case 3 (Fig. 12, Fig. 10(b)): two people at equal distances (2.0 m) talking and moving
 # their hands in turns; attention should alternate between them ("oscillatory" behaviour).
-# Each person stands still; their right arm swings only while it is their turn.
+# Each person stands still; their right arm swings only while it is their turn. The swing period is
+# 0.75 s (two whole periods per 1.5 s turn, so the arm starts and ends each turn at rest): the first
+# version's 1.0 s period was a multiple of the 6 fps frame interval, so the arm came back to its rest
+# pose every third frame and held the same pose on frames 1-2, 4-5 of every period, which no real
+# waving arm does.
 base: _room.yaml
 name: case3_two_people_taking_turns
 description: two people at 2.0 m (azimuth +50 and -50 deg) waving arms in turns of 1.5 s
@@ -13,7 +17,7 @@ objects:
   - id: 21
     name: arm_left
     shape: {type: capsule, radius_m: 0.05, length_m: 0.55, material: skin}
-    motion: {type: swing, pivot_m: [1.10, 1.30, 0.05], offset_m: [0, 0, -0.30], axis: [0.766, -0.643, 0], amplitude_deg: 60, rest_deg: -10, period_s: 1.0, active_s: [[0.0, 1.5], [3.0, 4.5]]}
+    motion: {type: swing, pivot_m: [1.10, 1.30, 0.05], offset_m: [0, 0, -0.30], axis: [0.766, -0.643, 0], amplitude_deg: 60, rest_deg: -10, period_s: 0.75, active_s: [[0.0, 1.5], [3.0, 4.5]]}
   - id: 22
     name: person_right
     shape: {type: person, height_m: 1.70, radius_m: 0.2, material: shirt_blue}
@@ -21,4 +25,4 @@ objects:
   - id: 23
     name: arm_right
     shape: {type: capsule, radius_m: 0.05, length_m: 0.55, material: skin}
-    motion: {type: swing, pivot_m: [1.10, -1.30, 0.03], offset_m: [0, 0, -0.30], axis: [0.766, 0.643, 0], amplitude_deg: 60, rest_deg: 10, period_s: 1.0, active_s: [[1.5, 3.0], [4.5, 6.0]]}
+    motion: {type: swing, pivot_m: [1.10, -1.30, 0.03], offset_m: [0, 0, -0.30], axis: [0.766, 0.643, 0], amplitude_deg: 60, rest_deg: 10, period_s: 0.75, active_s: [[1.5, 3.0], [4.5, 6.0]]}
