@@ -19,9 +19,11 @@ REPO = Path(__file__).resolve().parents[2]
 FP_SCENARIOS = ("head_moves_static_scene", "lighting_change", "head_and_person_move")
 
 
-def run_detect(binary: str, calib: str, spool: Path, segmenter: str, out: Path) -> list[dict]:
+def run_detect(binary: str, calib: str, spool: Path, segmenter: str, out: Path, config: str | None = None) -> list[dict]:
     cmd = [binary, "detect", "--calib", calib, "--cam1", str(spool / "cam1"), "--cam3", str(spool / "cam3"),
            "--joint-states", str(spool / "joint_states.csv"), "--out", str(out), "--segmenter", segmenter]
+    if config:
+        cmd += ["--config", config]
     p = subprocess.run(cmd, capture_output=True, text=True)
     if p.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed ({p.returncode}): {p.stderr.strip()}")
@@ -89,6 +91,7 @@ def main(argv=None) -> int:
     ap.add_argument("--vision-pc", default=str(Path(os.environ.get("PANOHEAD_BUILD_DIR", REPO / "build" / "release"))
                                               / "vision_pc" / "vision_pc"))
     ap.add_argument("--calib", default=str(REPO / "calib" / "default_rig.yaml"))
+    ap.add_argument("--config", default=None, help="vision_pc.yaml passed to vision_pc detect (default: its built-in defaults)")
     ap.add_argument("--work", default="/tmp/panohead_eval", help="where renders and detections go")
     ap.add_argument("--json", default=None, help="also write the rows as JSON here")
     ap.add_argument("--only", choices=("ours", "mog2"), default=None,
@@ -121,7 +124,7 @@ def main(argv=None) -> int:
             for label, segmenter in (("ours", "ego-motion"), ("mog2", "mog2")):
                 if a.only in (None, label):
                     scores[label] = score_sequence(run_detect(a.vision_pc, a.calib, spool, segmenter,
-                                                              work / f"{name}.{label}.jsonl"), gts)
+                                                              work / f"{name}.{label}.jsonl", a.config), gts)
         except (RuntimeError, OSError, json.JSONDecodeError) as e:
             print(f"hil.eval: {e}", file=sys.stderr)
             return 2
