@@ -59,12 +59,6 @@ std::vector<std::pair<int, int>> batcher_network(int n) {
   return out;
 }
 
-void carry_stack_frame(const cv::Mat& src, const cv::Mat& xy, const cv::Mat& frac, const cv::Mat& inside, float gain,
-                       float offset, cv::Mat& dst) {
-  CV_Assert(src.type() == CV_32FC1 && xy.size() == src.size() && (dst.empty() || dst.data != src.data));
-  carry_stack_frames({&src, 1}, {&dst, 1}, {}, {}, xy, frac, cv::Mat(), inside, gain, offset);
-}
-
 void clean_mask(cv::Mat& mask, int close_px, int open_px) {
   const int pad = std::max(close_px, open_px) + 1;
   cv::Mat padded;
@@ -318,19 +312,23 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   // cv::remap converts float maps to its fixed-point form on every call; converting once for the
   // whole stack (same rounding, so the same samples) saves that per entry.
   cv::Mat lin_xy, lin_frac, near_xy, no_frac;
-  if (!still && !stack_.empty()) {
+  if (!still) {  // the stack holds at least frame t−1 here
     cv::convertMaps(ex, ey, lin_xy, lin_frac, CV_16SC2, false);
     cv::convertMaps(ex, ey, near_xy, no_frac, CV_16SC2, true);
-    // The whole stack in one pass (each pixel's taps decoded once), into the buffers the stack held
-    // before the last carry (the stack's front is last_gray_: its buffer is not written).
+    // The whole stack and the held background (the last value seen at each pixel while not moving,
+    // and its age in frames: same map, same photometry) in one pass (each pixel's taps decoded
+    // once), into the buffers they held before the last carry (the stack's front is last_gray_: its
+    // buffer is not written).
     const std::size_t n = stack_.size();
-    std::array<cv::Mat, 15> gray_src, mask_src;  // history_frames ≤ 15
-    CV_Assert(n <= gray_src.size());
-    if (carry_gray_.size() < n) carry_gray_.resize(n), carry_mask_.resize(n);
+    std::array<cv::Mat, 16> gray_src, mask_src;  // history_frames ≤ 15, + the held background
+    CV_Assert(n + 1 <= gray_src.size());
+    if (carry_gray_.size() < n + 1) carry_gray_.resize(n + 1), carry_mask_.resize(n + 1);
     for (std::size_t k = 0; k < n; ++k) gray_src[k] = stack_[k].gray, mask_src[k] = stack_[k].moving;
-    carry_stack_frames({gray_src.data(), n}, {carry_gray_.data(), n}, {mask_src.data(), n}, {carry_mask_.data(), n}, lin_xy,
-                       lin_frac, near_xy, inside_rows, g1, off);
+    gray_src[n] = held_, mask_src[n] = held_age_;
+    carry_stack_frames({gray_src.data(), n + 1}, {carry_gray_.data(), n + 1}, {mask_src.data(), n + 1},
+                       {carry_mask_.data(), n + 1}, lin_xy, lin_frac, near_xy, inside_rows, g1, off);
     for (std::size_t k = 0; k < n; ++k) std::swap(stack_[k].gray, carry_gray_[k]), std::swap(stack_[k].moving, carry_mask_[k]);
+    std::swap(held_, carry_gray_[n]), std::swap(held_age_, carry_mask_[n]);
   }
   cv::Mat moved;
   for (auto& entry : stack_) {
@@ -343,18 +341,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
       for (int j = 0; j < moved.cols; ++j) dst[j] = g1 * src[j] + off;
     }
   }
-
-  // The held background (the last value seen at each pixel while not moving, and its age in
-  // frames) moves with the stack: same map, same photometry.
-  if (!still) {
-    cv::Mat carried, carried_age;
-    carry_stack_frame(held_, lin_xy, lin_frac, inside_rows, g1, off, carried);
-    held_ = carried;
-    cv::remap(held_age_, carried_age, near_xy, cv::noArray(), cv::INTER_NEAREST, cv::BORDER_WRAP);
-    held_age_ = carried_age;
-  } else if (!same_light) {
-    held_ = held_ * g1 + off;
-  }
+  if (still && !same_light) held_ = held_ * g1 + off;
 
   // Bootstrap at the third frame: the two stored frames were taken before any decision, so their
   // moving masks are empty and a mover seen in them would enter the first medians (a ghost that

@@ -376,7 +376,8 @@ TEST(Segmentation, BatcherNetworkSortsEveryInputOfEachSize) {
 }
 
 TEST(Segmentation, StackCarryEqualsRemapThenGainBitForBit) {
-  // The stack carry replaces cv::remap(INTER_LINEAR, BORDER_WRAP) + a gain/offset pass: the same
+  // The stack carry (carry_stack_frames, one image here) replaces cv::remap(INTER_LINEAR,
+  // BORDER_WRAP) + a gain/offset pass: the same
   // numbers, also where the map leaves the image (columns and rows wrap) and on unseen samples.
   const int w = 97, h = 31;
   cv::Mat src(h, w, CV_32FC1), mx(h, w, CV_32FC1), my(h, w, CV_32FC1), inside(h, w, CV_8UC1);
@@ -394,7 +395,7 @@ TEST(Segmentation, StackCarryEqualsRemapThenGainBitForBit) {
   cv::remap(src, ref, mx, my, cv::INTER_LINEAR, cv::BORDER_WRAP);
   cv::Mat xy, frac, out;
   cv::convertMaps(mx, my, xy, frac, CV_16SC2, false);
-  carry_stack_frame(src, xy, frac, inside, gain, offset, out);
+  carry_stack_frames({&src, 1}, {&out, 1}, {}, {}, xy, frac, cv::Mat(), inside, gain, offset);
   int compared = 0;
   for (int i = 0; i < h; ++i)
     for (int j = 0; j < w; ++j) {

@@ -12,7 +12,7 @@ namespace {
 
 TEST(StackCarry, WholeStackEqualsOneCarryAndANearestRemapPerFrameBitForBit) {
   // carry_stack_frames decodes the map once for all frames: each frame must come out exactly as
-  // carry_stack_frame (itself tested against cv::remap) and each mask as cv::remap(INTER_NEAREST,
+  // when carried alone (tested against cv::remap in segmentation_test) and each mask as cv::remap(INTER_NEAREST,
   // BORDER_WRAP), also where the map leaves the image (columns and rows wrap).
   const int w = 83, h = 29, frames = 3;
   cv::Mat mx(h, w, CV_32FC1), my(h, w, CV_32FC1), inside(h, w, CV_8UC1);
@@ -48,7 +48,7 @@ TEST(StackCarry, WholeStackEqualsOneCarryAndANearestRemapPerFrameBitForBit) {
   int compared = 0;
   for (int k = 0; k < frames; ++k) {
     cv::Mat one, want_mask;
-    carry_stack_frame(gray[k], xy, frac, inside, gain, offset, one);
+    carry_stack_frames({&gray[k], 1}, {&one, 1}, {}, {}, xy, frac, cv::Mat(), inside, gain, offset);
     cv::remap(mask[k], want_mask, near_xy, cv::noArray(), cv::INTER_NEAREST, cv::BORDER_WRAP);
     ASSERT_EQ(gray_out[k].size(), one.size());
     for (int i = 0; i < h; ++i)

@@ -88,13 +88,6 @@ std::vector<Region> extract_regions(const cv::Mat& mask, const cv::Mat& score, c
 // merge sort): the background median sorts every pixel's samples with the same branch-free sequence.
 std::vector<std::pair<int, int>> batcher_network(int n);
 
-// One background-stack frame (CV_32FC1, NaN = unseen) carried into the current frame:
-// dst = gain·src(M(p)) + offset where inside (CV_8UC1) is set, NaN elsewhere. M is the fixed-point
-// map of cv::convertMaps(..., CV_16SC2, false) (xy, frac); the sample equals cv::remap's
-// (INTER_LINEAR, BORDER_WRAP) bit for bit, with one pass instead of a remap and a photometric pass.
-void carry_stack_frame(const cv::Mat& src, const cv::Mat& xy, const cv::Mat& frac, const cv::Mat& inside, float gain,
-                       float offset, cv::Mat& dst);
-
 // |∇I| (3×3 Sobel, 360° wrap) of a CV_32FC1 panorama with unseen (NaN) pixels as 0: the outline
 // strength of the ghost tests; finite everywhere.
 cv::Mat edge_magnitude(const cv::Mat& img);
