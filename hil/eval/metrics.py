@@ -2,8 +2,9 @@
 
 A detection is one output object with "moving": true. It matches a ground-truth object when the angle
 between their directions seen from F2 is <= match_deg (3 deg); matching is one-to-one, nearest first.
-Positives are the ground-truth objects that are moving and visible in both cameras (at least
-min_pixels mask pixels in each). Unmatched detections are false positives.
+Positives are the ground-truth objects that are moving (moved during the frame interval ending at the
+frame, docs/render.md) and visible in both cameras (at least min_pixels mask pixels in each).
+Unmatched detections are false positives.
 """
 from __future__ import annotations
 
