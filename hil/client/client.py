@@ -1,6 +1,7 @@
 """The Python DDS client of the panohead protocol."""
 from __future__ import annotations
 
+import collections
 import math
 import time
 import uuid
@@ -90,6 +91,9 @@ class Client:
                           self._r_js, self._r_st, *self._conds, self._ws]
         self.joint_state: T.JointState | None = None
         self.status: T.Status | None = None
+        # Every status taken, newest last (the server publishes one per mode/homed/fault change,
+        # stamped with the controller time it saw it at, plus one per period and per request).
+        self.statuses: collections.deque[T.Status] = collections.deque(maxlen=256)
         self._replies: dict[int, T.Reply] = {}
 
     @property
@@ -131,6 +135,7 @@ class Client:
         for st in self._r_st.take(16):
             if isinstance(st, T.Status):
                 self.status = st
+                self.statuses.append(st)
 
     def send(self, kind: int, *, gaze: T.GazeTarget | None = None, joint: T.JointTarget | None = None,
              parameters: list | None = None, version=None, client_id=None) -> int:

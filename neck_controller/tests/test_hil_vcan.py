@@ -29,13 +29,12 @@ import time
 
 import can
 import pytest
-import yaml
 
 from hil import testing
 from hil.client.client import REQUEST_KINDS, Client, gaze_target, joint_target, mode_name
 from hil.protocol import can as pc
 
-from hil_rig import CONFIG, WALL_LIMIT_S, Rig
+from hil_rig import WALL_LIMIT_S, Rig
 
 pytestmark = pytest.mark.vcan
 
@@ -396,12 +395,18 @@ def test_estop_modbus_line(rig):
 
 def _stream_then_watch_hold(rig, client, silence, budget_steps=3000):
     """Streams one far gaze sample (yaw 1 rad: the trajectory needs ~500 steps to get there) from
-    `client`, then `silence()` (stop streaming, or vanish). Returns (step the sample's target
-    appeared in the joint state, step of the yaw speed peak = where the hold began to decelerate,
-    step at which the held trajectory came to rest and its target moved to the stopping point).
+    `client`, then `silence()` (stop streaming, or vanish). Returns ((last step seen without the
+    sample's target, step it appeared in the joint state), step of the yaw speed peak, step at
+    which the held trajectory came to rest and its target moved to the stopping point, the peak
+    speed, the joint states' spacing in steps at the peak, (step of the first READY status after
+    the sample, steps since the joint state seen before it)).
     An unheld trajectory to 1 rad would accelerate to ~3 rad/s and peak only ~300 steps in."""
+    client.statuses.clear()
+    # The last joint state before the sample is sent bounds the step it is applied at from below.
+    js0 = rig.joint_state()
+    before = js0.stamp_ns // 1_000_000 if js0 is not None and abs(js0.joints[0].target_rad - 1.0) > 1e-6 else None
     client.stream_gaze(gaze_target(azimuth_rad=1.0))
-    samples, applied, held, before = [], None, None, None
+    samples, applied, held = [], None, None
     wall_deadline = time.monotonic() + WALL_LIMIT_S
     silenced = False
     while held is None:
@@ -426,7 +431,17 @@ def _stream_then_watch_hold(rig, client, silence, budget_steps=3000):
     # Joint states arrive in wall time (100 Hz), so in steps they are sparse: the true peak lies
     # within one sample spacing of the sampled one.
     spacing = max(after[min(i + 1, len(after) - 1)][0] - after[i][0], after[i][0] - after[max(i - 1, 0)][0])
-    return (before if before is not None else applied, applied), after[i][0], held, after[i][3], spacing
+    # The hold as the controller reports it: the first status stamped after the sample that says
+    # READY (tracking ends when the hold begins; the server checks the status with every joint
+    # state it publishes, so the hold began after the joint states this test saw before it:
+    # hold_gap bounds the delay; one step is the same reading, the two snapshots a moment apart).
+    ready = [st.stamp_ns // 1_000_000 for st in client.statuses
+             if mode_name(st.mode) == "READY" and st.stamp_ns // 1_000_000 > applied]
+    hold_seen = min(ready) if ready else None
+    earlier = [s[0] for s in samples if hold_seen is not None and s[0] < hold_seen - 1]
+    hold_gap = hold_seen - max(earlier) if earlier else spacing
+    return ((before if before is not None else applied, applied), after[i][0], held, after[i][3], spacing,
+            (hold_seen, hold_gap))
 
 
 def _settled_hold(rig, hold_target_rad, budget_steps=1500):
@@ -442,28 +457,28 @@ def _settled_hold(rig, hold_target_rad, budget_steps=1500):
 
 def test_gaze_stream_deadline_decelerates_to_hold_in_steps(rig):
     """Owner's gaze stream deadline (step-based in lockstep; set to 100 ms = 100 steps here through
-    set_parameters to keep the VM run short): hold begins 100 steps after the last sample, to within
-    the joint-state period (10 steps) on each side, and the head decelerates to rest short of the
-    streamed target."""
-    cfg = yaml.safe_load(CONFIG.read_text())["trajectory"]["yaw"]
-    # After the hold begins, the set-point still speeds up until its acceleration is ramped to zero
-    # at the jerk limit: at most max_accel / max_jerk (20 / 300 rad/s^2/s^3 = 67 steps).
-    ramp_steps = math.ceil(1000.0 * cfg["max_accel_deg_s2"] / cfg["max_jerk_deg_s3"])
+    set_parameters to keep the VM run short): the hold (status READY, published by the server with
+    the joint state that first shows it) begins 100 steps after the last sample, to within the
+    joint states' sampling in steps, and the head decelerates to rest short of the streamed target."""
     rep = rig.request("set_parameters", parameters=[("gaze_deadline_s", 0.1)])
     try:
-        (applied_lo, applied), peak, rest, v_peak, spacing = _stream_then_watch_hold(rig, rig.client, lambda: None)
+        (applied_lo, applied), peak, rest, v_peak, spacing, (hold_seen, hold_gap) = \
+            _stream_then_watch_hold(rig, rig.client, lambda: None)
     finally:
         rig.request("set_parameters", parameters=[("gaze_deadline_s", 0.5)])
     js = rig.joint_state()
     hold_target = js.joints[0].target_rad
-    print(f"gaze deadline 100 steps: sample applied in steps ({applied_lo}, {applied}], deceleration from {v_peak:.3f} rad/s "
-          f"began at step {peak} ({peak - applied}..{peak - applied_lo} steps later; joint states {spacing} steps apart there), "
-          f"at rest at the hold point {hold_target:.4f} rad at step {rest}")
-    # 100 steps, plus the acceleration ramp-down and the servo's and the measured-speed filter's lag
-    # (alpha 0.1: ~10 steps; 20 allowed), within the joint states' sampling in steps; an unheld
-    # trajectory would accelerate on to 3 rad/s.
-    assert peak - applied_lo >= 100 - spacing
-    assert peak - applied <= 100 + ramp_steps + 20 + spacing
+    print(f"gaze deadline 100 steps: sample applied in steps ({applied_lo}, {applied}], hold (READY) seen at step "
+          f"{hold_seen} ({hold_gap} steps after the joint state before it), deceleration from {v_peak:.3f} rad/s "
+          f"at step {peak}, at rest at the hold point {hold_target:.4f} rad at step {rest}")
+    assert hold_seen is not None, "no READY status after the sample"
+    # The deadline counts cycles after the sample: the hold starts at (sample step) + 101 (the
+    # cycle whose count passes 100), and is seen at most hold_gap later (+1: the joint state and
+    # the status are read from snapshots a moment apart).
+    assert hold_seen - applied_lo >= 100
+    assert hold_seen - applied <= 101 + hold_gap + 1
+    assert peak <= rest
+    # An unheld trajectory would accelerate on to 3 rad/s.
     assert v_peak < 2.5
     assert hold_target < 1.0 - 1e-3, "held short of the streamed target (it was still moving)"
     rig.status(mode="READY")
@@ -488,7 +503,7 @@ def test_owner_liveliness_lost_decelerates_to_hold(rig):
         assert other.wait_for_server(30.0)
         rep = other.request(REQUEST_KINDS["take_control"], timeout_s=10)
         assert rep.code.name == "OK", rep.message
-        (_, applied), peak, rest, v_peak, spacing = _stream_then_watch_hold(rig, other, vanish)
+        (_, applied), peak, rest, v_peak, spacing, _ = _stream_then_watch_hold(rig, other, vanish)
         st = rig.status(mode="READY")
         no_owner = not st.has_owner
     finally:

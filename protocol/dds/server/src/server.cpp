@@ -153,6 +153,9 @@ struct Server::Impl {
   std::uint64_t js_seq = 0;
   std::uint32_t rejected_stream = 0;
   bool status_dirty = true;
+  Mode published_mode = Mode::disabled;  // what the last status said (publish_status_if_changed)
+  bool published_homed = false;
+  std::size_t published_faults = 0;
 
   void create() {
     const QosProfiles profiles = QosProfiles::from_file(cfg.qos_file.empty() ? default_qos_file() : cfg.qos_file);
@@ -431,8 +434,17 @@ struct Server::Impl {
     ++stats.joint_states;
   }
 
-  void publish_status() {
-    const StatusSample s = h.status();
+  void publish_status() { publish_status(h.status()); }
+
+  // A change of mode, homing or faults is published with the next joint state (10 ms by default),
+  // not at the next status period (100 ms): a client learns of a hold, a fault or an E-stop as
+  // soon as of the motion, and the sample's stamp is the controller time it was seen at.
+  void publish_status_if_changed() {
+    StatusSample s = h.status();
+    if (s.mode != published_mode || s.homed != published_homed || s.faults.size() != published_faults) publish_status(s);
+  }
+
+  void publish_status(const StatusSample& s) {
     panohead_Status m{};
     m.stamp_ns = s.stamp_ns;
     m.mode = static_cast<panohead_Mode>(s.mode);
@@ -463,6 +475,7 @@ struct Server::Impl {
     check(dds_write(w_status, &m), "dds_write(status)");
     ++stats.statuses;
     status_dirty = false;
+    published_mode = s.mode, published_homed = s.homed, published_faults = s.faults.size();
   }
 
   void spin() {
@@ -475,6 +488,7 @@ struct Server::Impl {
         publish_joint_state();
         next_js += std::chrono::nanoseconds(cfg.joint_state_period_ns);
         if (next_js < now) next_js = now + std::chrono::nanoseconds(cfg.joint_state_period_ns);  // fell behind: no burst
+        if (!status_dirty) publish_status_if_changed();
       }
       if (status_dirty || now >= next_status) {
         publish_status();

@@ -11,6 +11,8 @@
 #include <cstring>
 #include <limits>
 #include <thread>
+#include <tuple>
+#include <vector>
 
 #include "panohead.h"
 #include "panohead/dds/qos_profile.hpp"
@@ -57,7 +59,17 @@ class Recorder final : public pd::RequestHandler {
   void gaze_stream_deadline_missed() override {}
   void on_owner_lost(const pd::ClientId&) override { ++owner_lost; }
   pd::JointStateSample joint_state() override { return {}; }
-  pd::StatusSample status() override { return {}; }
+  // What status() reports (the StatusChange test switches it while the server spins).
+  std::atomic<int> status_mode{static_cast<int>(pd::Mode::ready)};
+  std::atomic<bool> status_homed{false};
+  std::atomic<std::int64_t> status_stamp_ns{0};
+  pd::StatusSample status() override {
+    pd::StatusSample s;
+    s.stamp_ns = status_stamp_ns;
+    s.mode = static_cast<pd::Mode>(status_mode.load());
+    s.homed = status_homed;
+    return s;
+  }
 };
 
 // Minimal C client on the generated types.
@@ -232,6 +244,59 @@ TEST_F(ServerTest, OwnerVanishingIsReported) {
   for (int i = 0; i < 300 && handler_.owner_lost == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   EXPECT_EQ(handler_.owner_lost, 1);
   EXPECT_FALSE(server_->owner().has_value());
+}
+
+TEST(ServerStatusTest, AChangeIsPublishedWithTheNextJointStateNotAtTheStatusPeriod) {
+  setenv("CYCLONEDDS_URI", "file://" PANOHEAD_SOURCE_DIR "/protocol/dds/cyclonedds-localhost.xml", 1);
+  Recorder h;
+  pd::ServerConfig cfg;
+  cfg.domain_id = static_cast<std::uint32_t>(1 + (getpid() + 101) % 200);
+  cfg.status_period_ns = 60'000'000'000;  // a minute: only the first status and changes arrive here
+  pd::Server server(cfg, h);
+  std::thread spin([&] { server.spin(); });
+  const auto q = pd::QosProfiles::from_file(pd::default_qos_file());
+  const dds_entity_t pp = dds_create_participant(cfg.domain_id, nullptr, nullptr);
+  ASSERT_GT(pp, 0);
+  auto qs = pd::to_dds_qos(q.profile(panohead_TOPIC_STATUS));
+  const dds_entity_t topic = dds_create_topic(pp, &panohead_Status_desc, panohead_TOPIC_STATUS, qs.get(), nullptr);
+  ASSERT_GT(topic, 0);
+  const dds_entity_t reader = dds_create_reader(pp, topic, qs.get(), nullptr);
+  ASSERT_GT(reader, 0);
+  // Statuses taken within `ms`: (mode, homed, stamp) of each.
+  auto take_for = [&](int ms) {
+    std::vector<std::tuple<int, bool, std::int64_t>> got;
+    const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+    while (std::chrono::steady_clock::now() < end) {
+      void* samples[4] = {};
+      dds_sample_info_t infos[4];
+      const int n = dds_take(reader, samples, infos, 4, 4);
+      for (int i = 0; i < n; ++i)
+        if (infos[i].valid_data) {
+          const auto* st = static_cast<const panohead_Status*>(samples[i]);
+          got.emplace_back(static_cast<int>(st->mode), st->homed, st->stamp_ns);
+        }
+      if (n > 0) dds_return_loan(reader, samples, n);
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return got;
+  };
+  const auto first = take_for(2000);  // the one published at start (transient local)
+  ASSERT_FALSE(first.empty());
+  EXPECT_EQ(std::get<0>(first.back()), panohead_READY);
+  EXPECT_TRUE(take_for(300).empty()) << "nothing changed: nothing published";
+  h.status_stamp_ns = 4242;
+  h.status_mode = static_cast<int>(pd::Mode::fault);
+  const auto after = take_for(1000);  // well inside the minute
+  ASSERT_EQ(after.size(), 1u);
+  EXPECT_EQ(std::get<0>(after[0]), panohead_FAULT);
+  EXPECT_EQ(std::get<2>(after[0]), 4242);
+  h.status_homed = true;
+  const auto homed = take_for(1000);
+  ASSERT_EQ(homed.size(), 1u);
+  EXPECT_TRUE(std::get<1>(homed[0]));
+  server.stop();
+  spin.join();
+  dds_delete(pp);
 }
 
 TEST(ServerConfigTest, RejectsBadConfig) {

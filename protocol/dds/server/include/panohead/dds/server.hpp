@@ -142,7 +142,7 @@ struct ServerConfig {
   std::uint32_t domain_id = 0;                // DDS domain (0..232)
   std::string qos_file;                       // empty: default_qos_file()
   std::int64_t joint_state_period_ns = 10'000'000;  // 100 Hz
-  std::int64_t status_period_ns = 100'000'000;      // and after every request
+  std::int64_t status_period_ns = 100'000'000;      // and after every request and mode/homed/fault change
   std::string software_version = "panohead";
 };
 
