@@ -47,6 +47,7 @@ segmentation:                        # perception.md: ego-motion prediction + ro
   illumination_region_share: 0.6     # [0.05, 1] a flagged region light explains this share of is dropped whole
   static_change_share: 0.05          # [0, 0.5] a region with fewer of its pixels changed since t−1 is static (0: off)
   held_background_frames: 24         # [0, 255] frames; too few still samples: a pixel's last still value up to this old is its background (0: off)
+  illumination_event_ratio: 3.0      # [0, 100] (0: off, else ≥ 1.5); residual σ jumping by more than this × the last frame's: lighting event, no regions that frame
 
 matching:                            # 1-omni ↔ 3-omni region matching
   max_gap_deg: 2.0                   # [0.1, 10] deg; centroid rays must pass within this (epipolar constraint)

@@ -63,6 +63,9 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
   s.illumination_region_share = seg.number("illumination_region_share", 0.05, 1.0, s.illumination_region_share);
   s.static_change_share = seg.number("static_change_share", 0.0, 0.5, s.static_change_share);
   s.held_background_frames = static_cast<int>(seg.integer("held_background_frames", 0, 255, s.held_background_frames));
+  s.illumination_event_ratio = seg.number("illumination_event_ratio", 0.0, 100.0, s.illumination_event_ratio);
+  if (s.illumination_event_ratio > 0 && s.illumination_event_ratio < 1.5)
+    seg.fail("illumination_event_ratio", "must be 0 (off) or at least 1.5 (the frame-to-frame spread of σ)");
   s.bootstrap = seg.boolean("bootstrap", s.bootstrap);
 
   const auto m = root.section("matching");

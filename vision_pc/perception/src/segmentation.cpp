@@ -174,6 +174,7 @@ void MotionSegmenter::reset() {
   held_.release();
   held_age_.release();
   last_gray_.release();
+  last_noise_sigma_ = 0.0;
   seed_ = {};
 }
 
@@ -369,7 +370,9 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   mask_ = cv::Mat::zeros(gray.size(), CV_8UC1);
   cv::Mat background(gray.size(), CV_32FC1, cv::Scalar(kUnseen));
   double noise_sigma = config_.motion.min_sigma;  // robust σ of cur − background (grey levels)
-  if (static_cast<int>(stack_.size()) >= config_.min_history || bootstrap) {
+  bool illumination_event = false;
+  const bool decided = static_cast<int>(stack_.size()) >= config_.min_history || bootstrap;
+  if (decided) {
     cv::Mat residual(gray.size(), CV_32FC1, cv::Scalar(0)), usable(gray.size(), CV_8UC1, cv::Scalar(0));
     // Per-pixel medians of ≤ 15 samples, a row at a time: the still samples (and, where fewer than
     // min_history are still, all samples) go into per-slot rows with +∞ for the missing ones, a
@@ -488,6 +491,18 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
         m[j] = sc[j] > thr ? 255 : 0;
       }
     }
+    // Lighting event: the median |frame − background| is taken over the whole panorama, so a
+    // mover covering a share q < ½ of it can raise σ only to the 0.5/(1 − q) quantile of the
+    // static pixels' residual — 2× at q ≈ 0.4 for Gaussian noise. A jump beyond
+    // illumination_event_ratio means most of the view changed at once (a lamp switched on or
+    // off), which the global gain/offset of the fit did not capture: a background of the old light
+    // is no reference for motion in that frame (lighting_change frame 28: the head under the lamp,
+    // lit from a new direction, no gain/offset/slope window fits it). No region is reported; the
+    // next frames are decided as usual (what stays changed is static by then).
+    const bool event = config_.illumination_event_ratio > 0 && last_noise_sigma_ > 0 &&
+                       sigma > config_.illumination_event_ratio * last_noise_sigma_;
+    last_noise_sigma_ = sigma;
+    illumination_event = event;
     if (config_.parallax_px > 0) suppress_misregistration(seen_gray, background, sigma, mask_);
     if (config_.shadow_ncc > 0) suppress_illumination(seen_gray, background, mask_);
     if (config_.illumination_window_px > 1) suppress_local_illumination(seen_gray, background, sigma, mask_);
@@ -518,7 +533,11 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   clean_mask(mask_, config_.close_px, config_.open_px);
   if (config_.vertical_close_px > 1)
     cv::morphologyEx(mask_, mask_, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_RECT, {1, config_.vertical_close_px}));
-  regions = extract_regions(mask_, score_, pano_bgr, spec_, config_.min_area_px);
+  if (!illumination_event) regions = extract_regions(mask_, score_, pano_bgr, spec_, config_.min_area_px);
+  if (stats) {
+    stats->noise_sigma = decided ? noise_sigma : 0.0;
+    stats->illumination_event = illumination_event;
+  }
   // The frame joins the stack with its moving pixels marked (dilated: object borders are blurred).
   cv::Mat stored_mask;
   if (config_.moving_dilate_px > 0) {

@@ -164,6 +164,27 @@ TEST(PipelineDirection, FloorHeightIsReadFromTheStereoSection) {
   EXPECT_EQ(shipped.hidden_bottom.top_tolerance_m, built_in.hidden_bottom.top_tolerance_m);
 }
 
+TEST(PipelineDirection, IlluminationEventRatioIsReadAndCheckedAndTheFileEqualsTheBuiltIn) {
+  namespace pc = panohead::config;
+  auto read = [](const std::string& yaml) {
+    const auto r = pc::Reader::from_string(yaml);
+    return pp::read_pipeline_config(r.root());
+  };
+  EXPECT_DOUBLE_EQ(read("segmentation: {illumination_event_ratio: 0}\n").segmentation.illumination_event_ratio, 0.0);
+  EXPECT_DOUBLE_EQ(read("segmentation: {illumination_event_ratio: 4.5}\n").segmentation.illumination_event_ratio, 4.5);
+  for (const std::string bad : {"1.2", "-1", "101", "x"}) {
+    try {
+      read("segmentation: {illumination_event_ratio: " + bad + "}\n");
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const pc::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("segmentation.illumination_event_ratio"), std::string::npos) << e.what();
+    }
+  }
+  const auto file = pc::Reader::from_file(std::string(PANOHEAD_SOURCE_DIR) + "/config/vision_pc.yaml");
+  EXPECT_EQ(pp::read_pipeline_config(file.root()).segmentation.illumination_event_ratio,
+            pp::PipelineConfig{}.segmentation.illumination_event_ratio);
+}
+
 TEST(PipelineDirection, BottomCutObjectTakesItsCentreFromTheRememberedHeight) {
   const Eigen::Vector3d f2(0, 0, 0.07);
   const pp::HiddenBottomRule hidden;

@@ -162,6 +162,106 @@ TEST(Segmentation, GlobalLightingChangeIsNotMotion) {
   EXPECT_EQ(regions, 0u);
 }
 
+// A lamp switched on at frame kOnFrame: the room brightens unevenly (gain 1.12 → 1.28 across the
+// azimuths) and a static round object under the lamp, lit from a new direction, turns from a
+// uniform grey into a top-lit ball (bright top, shadowed bottom) — shading no window of gain,
+// offset and slope fits where the window also holds the wall (hil.eval lighting_change frame 28).
+// A textured disk moves elsewhere in every frame.
+struct LampScene {
+  World w;
+  static constexpr int kOnFrame = 6;
+  static constexpr double kBallAzDeg = 40, kBallElDeg = 0, kBallRadiusDeg = 8;
+  cv::Mat frame(int t, double mover_az_deg) const {
+    cv::Mat f = w.frame(Eigen::Matrix3d::Identity(), {{mover_az_deg * kDeg, -20 * kDeg, 5 * kDeg}});
+    const bool on = t >= kOnFrame;
+    for (int i = 0; i < f.rows; ++i)
+      for (int j = 0; j < f.cols; ++j) {
+        const double az_deg = w.spec.col_to_azimuth(j) / kDeg, el_deg = w.spec.row_to_elevation(i) / kDeg;
+        const double da = az_deg - kBallAzDeg, de = el_deg - kBallElDeg;
+        auto& px = f.at<cv::Vec3b>(i, j);
+        if (da * da + de * de < kBallRadiusDeg * kBallRadiusDeg) {
+          // Before: lit evenly (grey 120); after: Lambert shading of a sphere under a light from
+          // above and in front, l = (0, 0.8, 0.6) in (across, up, toward the camera).
+          const double x = da / kBallRadiusDeg, y = de / kBallRadiusDeg, z = std::sqrt(1 - x * x - y * y);
+          const double v = on ? 30 + 225 * std::max(0.0, 0.8 * y + 0.6 * z) : 120;
+          px = cv::Vec3b::all(cv::saturate_cast<uchar>(v));
+        } else if (on) {
+          const double g = 1.2 + 0.08 * std::cos((az_deg - kBallAzDeg) * kDeg);
+          for (int c = 0; c < 3; ++c) px[c] = cv::saturate_cast<uchar>(px[c] * g);
+        }
+      }
+    return f;
+  }
+};
+
+TEST(Segmentation, LampSwitchedOnIsALightingEventNotMotion) {
+  // Without the event rule the ball is reported in the frame the lamp comes on (the check that this
+  // scene tests the rule); with it nothing is reported near the ball in any frame, and the mover is
+  // found again once the background has the new light (not in the 4 frames before: against a
+  // background of the old light σ is ≈ 10× the noise, the known cost of a median background).
+  const auto run = [](double event_ratio, std::vector<int>& ball_frames, std::vector<int>& mover_frames,
+                      std::vector<int>& event_frames) {
+    const LampScene scene;
+    SegmentationConfig cfg;
+    cfg.illumination_event_ratio = event_ratio;
+    MotionSegmenter seg(scene.w.spec, scene.w.valid, cfg);
+    for (int t = 0; t < 16; ++t) {
+      const double mover_az_deg = -120 + 4.0 * t;
+      SegmentationStats stats;
+      const auto regions = seg.process(scene.frame(t, mover_az_deg), Eigen::Matrix3d::Identity(), true, &stats);
+      if (stats.illumination_event) event_frames.push_back(t);
+      for (const auto& r : regions) {
+        if (std::fabs(r.azimuth_rad / kDeg - LampScene::kBallAzDeg) < 10) ball_frames.push_back(t);
+        if (std::fabs(r.azimuth_rad / kDeg - mover_az_deg) < 3) mover_frames.push_back(t);  // hil.eval's gate
+      }
+    }
+  };
+  std::vector<int> ball_off, mover_off, events_off;
+  run(0.0, ball_off, mover_off, events_off);
+  EXPECT_TRUE(events_off.empty());
+  ASSERT_FALSE(ball_off.empty()) << "the lit ball is no longer reported without the event rule: the scene tests nothing";
+  EXPECT_EQ(ball_off.front(), LampScene::kOnFrame);
+  std::vector<int> ball, mover, events;
+  run(SegmentationConfig{}.illumination_event_ratio, ball, mover, events);
+  EXPECT_EQ(events, std::vector<int>{LampScene::kOnFrame});
+  EXPECT_TRUE(ball.empty()) << "the ball is reported at frame " << ball.front();
+  for (int t = 3; t < LampScene::kOnFrame; ++t)
+    EXPECT_NE(std::find(mover.begin(), mover.end(), t), mover.end()) << "mover missed at frame " << t;
+  EXPECT_NE(std::find(mover.begin(), mover.end(), 15), mover.end()) << "mover not found again after the lamp came on";
+}
+
+TEST(Segmentation, WideMoverOverNoiseIsNoLightingEvent) {
+  // The event rule compares the median |frame − background| of consecutive frames: a mover
+  // covering 30 % of the panorama, in noise of σ = 3 grey levels, raises it well below 3×.
+  World w;
+  MotionSegmenter seg(w.spec, w.valid, SegmentationConfig{});
+  const cv::Mat band = testing::texture(108, w.spec.height_px, 21, 1.0);
+  cv::RNG rng(5);
+  int found = 0;
+  for (int t = 0; t < 12; ++t) {
+    cv::Mat f = w.frame(Eigen::Matrix3d::Identity(), {});
+    const int x0 = 20 + 4 * t;
+    band.copyTo(f(cv::Rect(x0, 0, band.cols, band.rows)));
+    cv::Mat noise(f.size(), CV_16SC3);
+    rng.fill(noise, cv::RNG::NORMAL, cv::Scalar::all(0), cv::Scalar::all(3));
+    cv::Mat f16;
+    f.convertTo(f16, CV_16SC3);
+    f16 += noise;
+    f16.convertTo(f, CV_8UC3);
+    SegmentationStats stats;
+    const auto regions = seg.process(f, Eigen::Matrix3d::Identity(), true, &stats);
+    EXPECT_FALSE(stats.illumination_event) << "t = " << t << ", σ " << stats.noise_sigma;
+    if (t >= 3) {
+      EXPECT_GT(stats.noise_sigma, 2.0) << "the noise does not reach σ: the rule is not exercised";
+      const double centre_deg = w.spec.col_to_azimuth(x0 + band.cols / 2.0) / kDeg;
+      found += std::any_of(regions.begin(), regions.end(), [&](const Region& r) {
+        return std::fabs(r.azimuth_rad / kDeg - centre_deg) < 20;
+      });
+    }
+  }
+  EXPECT_GE(found, 7) << "the wide band is not found in most frames";
+}
+
 TEST(Segmentation, RegionAcrossThe360SeamIsOneRegion) {
   PanoramaSpec spec{.width_px = 100, .height_px = 20, .elevation_min_rad = -0.5, .elevation_max_rad = 0.5, .level = 0};
   cv::Mat mask = cv::Mat::zeros(20, 100, CV_8UC1);

@@ -20,7 +20,11 @@
 //      mover whose own copy the background holds a few pixels behind can pass the outline test);
 //   7. illumination, not motion: a flagged pixel whose 5×5 neighbourhood keeps its texture
 //      (normalised cross-correlation with the background ≥ shadow_ncc) while its brightness changed
-//      by a factor in [1/shadow_ratio_max, shadow_ratio_max] is a shadow or a local lighting change.
+//      by a factor in [1/shadow_ratio_max, shadow_ratio_max] is a shadow or a local lighting change;
+//   8. lighting events: when the robust σ of frame − background jumps by more than
+//      illumination_event_ratio from one frame to the next, most of the panorama changed at once
+//      (a lamp switched on: no mover covers half the view), so the background no longer describes
+//      the scene and no region is reported for that frame (the stack is updated as usual).
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
@@ -59,6 +63,7 @@ struct SegmentationConfig {
   double static_change_share = 0.05;  // a region with fewer pixels changed since t−1 is static: absorbed (0 disables)
   bool bootstrap = true;              // decide from the third frame on, labelling the first two by three-frame differencing
   int held_background_frames = 24;    // fewer than min_history still samples: the last still value up to this old, frames (0 disables)
+  double illumination_event_ratio = 3.0;  // residual σ above this × the previous frame's: lighting event, no regions (0 disables)
 };
 
 struct Region {
@@ -77,6 +82,8 @@ struct SegmentationStats {
   double ego_ms = 0.0, dominant_ms = 0.0, residual_ms = 0.0, regions_ms = 0.0;
   Motion2dResult dominant;      // the t−1 → t fit
   bool have_prediction = false; // a joint state was available for the ego-motion prediction
+  double noise_sigma = 0.0;     // robust σ of frame − background (grey levels; 0: no decision this frame)
+  bool illumination_event = false;  // the σ jumped (illumination_event_ratio): no regions reported
 };
 
 // Connected regions of a binary panorama mask (CV_8UC1) with their features; `score` (CV_32FC1,
@@ -138,6 +145,7 @@ class MotionSegmenter {
   cv::Mat last_gray_;          // frame t−1 as seen (NaN outside the mirror)
   Eigen::Matrix3d last_pose_ = Eigen::Matrix3d::Identity();
   bool last_known_ = false;
+  double last_noise_sigma_ = 0.0;  // σ of the last decided frame (0: none yet)
   AffineIllum seed_{};
   cv::Mat mask_, score_, gradient_noise_;
   std::vector<std::pair<int, int>> sorting_network_;
