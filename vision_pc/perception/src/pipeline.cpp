@@ -115,6 +115,7 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
   else st.fail("direction", "must be centroid or extent_centre, not '" + dir + "'");
   c.hidden_bottom.height_share = st.number("hidden_bottom_share", 0.0, 0.9, c.hidden_bottom.height_share);
   c.hidden_bottom.top_tolerance_m = st.number("hidden_bottom_top_tolerance_m", 0.0, 1.0, c.hidden_bottom.top_tolerance_m);
+  c.occluder_depth_share = st.number("occluder_depth_share", 0.0, 0.9, c.occluder_depth_share);
   // The floor's height is an installation parameter: base-frame z in m, or "none" (not known: no prior).
   if (st.has("floor_z_m")) {
     const std::string floor = st.text("floor_z_m");
@@ -270,6 +271,31 @@ void apply_remembered_heights(std::unordered_map<int, RememberedExtent>& memory,
   });
 }
 
+bool Pipeline::bottom_hidden_by_occluder(const StereoObject& o, const cv::Mat& bgr1, const cv::Mat& bgr3,
+                                         const cv::Mat& mask1, const Eigen::Matrix3d& r_base_rig, double floor_z_m) const {
+  if (!(config_.occluder_depth_share > 0.0) || !config_.refine.enabled) return false;
+  // The band below the region: 2 rows skipped (the mover's unflagged margin), 8 rows (4°) correlated.
+  cv::Mat band;
+  const Region b = region_bottom_band(mask1, maps_[0].valid, o.r1, spec_, 2, 8, band);
+  if (b.area_px <= 0) return false;
+  const Eigen::Vector3d f1 = rig_.f1(), f2 = rig_.f2(), ray = direction(b.azimuth_rad, b.elevation_rad);
+  const double horizontal = std::hypot(ray.x(), ray.y());
+  if (!(horizontal > 1e-6)) return false;
+  // Search about the object's own depth (horizontal distance from F1) along the band's ray.
+  const double d1 = std::hypot(o.point_m.x() - f1.x(), o.point_m.y() - f1.y());
+  const RefinedDepth r = refiner_.refine(bgr1, bgr3, band, b, f1 + ray * (d1 / horizontal));
+  if (!r.valid) return false;
+  const double keep = 1.0 - config_.occluder_depth_share;
+  if (!(r.depth_m < keep * std::hypot(o.point_m.x() - f2.x(), o.point_m.y() - f2.y()))) return false;
+  // The floor's depth along the band's ray (base axes about the rig origin; a ray that does not go
+  // down never meets the floor: then only something in front can be there).
+  const Eigen::Vector3d f1_b = r_base_rig * f1, ray_b = r_base_rig * ray;
+  if (!(f1_b.z() > floor_z_m)) return false;  // a camera below the floor: the floor value is wrong
+  if (!(ray_b.z() < 0.0)) return true;
+  const Eigen::Vector3d floor_m = r_base_rig.transpose() * Eigen::Vector3d(f1_b + ray_b * ((floor_z_m - f1_b.z()) / ray_b.z()));
+  return r.depth_m < keep * std::hypot(floor_m.x() - f2.x(), floor_m.y() - f2.y());
+}
+
 void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, const cv::Mat& bgr3,
                       const cv::Mat& mask1, const cv::Mat& mask3, const Eigen::Matrix3d& r_base_rig) const {
   // The time of the full-res step grows with the number of objects (a segmentation that fails, e.g.
@@ -332,18 +358,21 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
         centre_sum += 0.5 * (z_top + z_bottom), height_sum += z_top - z_bottom, ++n_full;
       }
       if (n_top > 0) o.top_z_m = top_sum / n_top;
-      if (n_full > 0) {
+      const Eigen::Matrix3d r_bh = r_base_rig * r_hr_.transpose();
+      const std::optional<double> floor_z =
+          config_.floor_z_m ? std::optional<double>(*config_.floor_z_m - (r_bh * rig_.mounting.translation_m).z()) : std::nullopt;
+      const bool occluded = n_full > 0 && floor_z && refine_it[static_cast<std::size_t>(&o - objects.data())] &&
+                            bottom_hidden_by_occluder(o, bgr1, bgr3, mask1, r_base_rig, *floor_z);
+      if (n_full > 0 && !occluded) {
         o.height_m = height_sum / n_full;
         o.point_m = r_base_rig.transpose() * Eigen::Vector3d(x_b.x(), x_b.y(), centre_sum / n_full);
-      } else if (n_top > 0 && bottom_cut_everywhere && config_.floor_z_m) {
-        // Floor prior: the field of view cuts the bottom in every camera (a near person's feet), so the
-        // object is taken to stand on the floor. Only here: a bottom edge seen above the floor (an arm,
-        // a ball, a person behind furniture) is the object's own, and the extent above applies. The
+      } else if (n_top > 0 && (bottom_cut_everywhere || occluded) && floor_z) {
+        // Floor prior: the field of view cuts the bottom in every camera (a near person's feet), or an
+        // occluder in front hides it (above), so the object is taken to stand on the floor. Not for a
+        // bottom edge of its own seen above the floor (an arm, a ball): the extent above applies. The
         // floor is given about the neck pivot; top_z_m is about the rig origin, at R_BH·t_HR.
-        const Eigen::Matrix3d r_bh = r_base_rig * r_hr_.transpose();
-        const double floor_z = *config_.floor_z_m - (r_bh * rig_.mounting.translation_m).z();
-        if (*o.top_z_m > floor_z)
-          o.point_m = r_base_rig.transpose() * Eigen::Vector3d(x_b.x(), x_b.y(), 0.5 * (*o.top_z_m + floor_z));
+        if (*o.top_z_m > *floor_z)
+          o.point_m = r_base_rig.transpose() * Eigen::Vector3d(x_b.x(), x_b.y(), 0.5 * (*o.top_z_m + *floor_z));
       }
     }
     set_direction_from_point(o, rig_.f2());

@@ -304,6 +304,43 @@ ElevationExtent region_elevation_extent(const cv::Mat& mask, const cv::Mat& vali
   return e;
 }
 
+Region region_bottom_band(const cv::Mat& mask, const cv::Mat& valid, const Region& r, const PanoramaSpec& spec,
+                          int skip_rows, int rows, cv::Mat& band) {
+  Region out;
+  band = cv::Mat::zeros(spec.height_px, spec.width_px, CV_8UC1);
+  if (mask.type() != CV_8UC1 || mask.cols != spec.width_px || mask.rows != spec.height_px || rows <= 0) return out;
+  const Component comp = region_component(mask, r, 0);
+  if (comp.mask.empty()) return out;
+  int row_max = -1;
+  for (int i = 0; i < comp.mask.rows; ++i)
+    if (cv::countNonZero(comp.mask.row(i)) > 0) row_max = i;
+  if (row_max < 0) return out;
+  const int first = comp.y0 + row_max + skip_rows + 1, last = std::min(spec.height_px - 1, first + rows - 1);
+  int col_lo = -1, col_hi = -1;
+  double sum_col = 0.0, sum_row = 0.0, n = 0.0;
+  for (int j = 0; j < comp.mask.cols; ++j) {
+    bool at_bottom = false;
+    for (int i = std::max(0, row_max - 2); i <= row_max && !at_bottom; ++i) at_bottom = comp.mask.at<std::uint8_t>(i, j) != 0;
+    if (!at_bottom) continue;
+    const int col = ((comp.x0 + j) % spec.width_px + spec.width_px) % spec.width_px;
+    for (int row = first; row <= last; ++row) {
+      if (mask.at<std::uint8_t>(row, col) || (!valid.empty() && !valid.at<std::uint8_t>(row, col))) continue;
+      band.at<std::uint8_t>(row, col) = 255;
+      if (col_lo < 0) col_lo = comp.x0 + j;
+      col_hi = comp.x0 + j;
+      sum_col += comp.x0 + j, sum_row += row, n += 1.0;
+    }
+  }
+  if (n == 0.0) return out;
+  out.area_px = n;
+  out.bbox = cv::Rect(((col_lo % spec.width_px) + spec.width_px) % spec.width_px, first, col_hi - col_lo + 1, last - first + 1);
+  out.col = std::fmod(sum_col / n + spec.width_px, static_cast<double>(spec.width_px));
+  out.row = sum_row / n;
+  out.azimuth_rad = spec.col_to_azimuth(out.col);
+  out.elevation_rad = spec.row_to_elevation(out.row);
+  return out;
+}
+
 double region_median_width_rad(const cv::Mat& mask, const Region& r, const PanoramaSpec& spec) {
   if (mask.type() != CV_8UC1 || mask.cols != spec.width_px || mask.rows != spec.height_px) return 0.0;
   const Component comp = region_component(mask, r, 0);

@@ -162,6 +162,9 @@ TEST(PipelineDirection, FloorHeightIsReadFromTheStereoSection) {
   EXPECT_EQ(shipped.floor_z_m, built_in.floor_z_m);
   EXPECT_EQ(shipped.hidden_bottom.height_share, built_in.hidden_bottom.height_share);
   EXPECT_EQ(shipped.hidden_bottom.top_tolerance_m, built_in.hidden_bottom.top_tolerance_m);
+  EXPECT_EQ(shipped.occluder_depth_share, built_in.occluder_depth_share);
+  EXPECT_DOUBLE_EQ(read("stereo: {occluder_depth_share: 0}\n").occluder_depth_share, 0.0);
+  EXPECT_THROW(read("stereo: {occluder_depth_share: 0.95}\n"), pc::ConfigError);
 }
 
 TEST(PipelineDirection, BottomCutObjectTakesItsCentreFromTheRememberedHeight) {

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <numbers>
@@ -261,4 +262,184 @@ TEST(StereoRefine, OnlyTheNearestObjectsAreRefined) {
   p.refine(objs, s.bgr1, s.bgr3, s.mask1, cv::Mat(), Eigen::Matrix3d::Identity());
   EXPECT_FALSE(objs[0].refined) << "the farther one is left at its centroid depth";
   EXPECT_TRUE(objs[1].refined);
+}
+
+TEST(RegionBottomBand, RowsBelowTheRegionsBottomWhereSeenAndNotAnotherMover) {
+  pp::PanoramaSpec spec;
+  spec.width_px = 720, spec.height_px = 100, spec.elevation_min_rad = -40 * kDeg, spec.elevation_max_rad = 10 * kDeg;
+  cv::Mat mask = cv::Mat::zeros(spec.height_px, spec.width_px, CV_8UC1);
+  mask(cv::Rect(100, 20, 10, 30)).setTo(255);  // the region: rows 20..49, columns 100..109
+  mask(cv::Rect(100, 10, 20, 5)).setTo(255);   // an arm reaching out higher up: its columns 110..119 do not end at the bottom
+  mask(cv::Rect(100, 15, 2, 5)).setTo(255);    // (joins the two)
+  mask(cv::Rect(108, 54, 2, 2)).setTo(255);    // another mover inside the band
+  const auto regions = pp::extract_regions(mask, cv::Mat(), cv::Mat::zeros(mask.size(), CV_8UC3), spec, 3);
+  const auto it = std::find_if(regions.begin(), regions.end(), [](const pp::Region& r) { return r.bbox.y == 10; });
+  ASSERT_NE(it, regions.end());
+  cv::Mat band;
+  cv::Mat valid(spec.height_px, spec.width_px, CV_8UC1, cv::Scalar(255));
+  valid(cv::Rect(100, 58, 1, 1)).setTo(0);  // one pixel outside the mirror ring
+  const pp::Region b = pp::region_bottom_band(mask, valid, *it, spec, 2, 6, band);
+  // Rows 52..57 (2 skipped below row 49), columns 100..109, less the other mover's 4 pixels.
+  EXPECT_EQ(cv::countNonZero(band), 6 * 10 - 4);
+  EXPECT_EQ(cv::countNonZero(band.colRange(110, 120)), 0) << "columns whose region pixels end higher up";
+  EXPECT_EQ(b.area_px, 56.0);
+  EXPECT_EQ(b.bbox, cv::Rect(100, 52, 10, 6));
+  EXPECT_NEAR(b.elevation_rad, spec.row_to_elevation(b.row), 1e-12);
+  EXPECT_GT(b.row, 52.0);
+  EXPECT_LT(b.row, 57.0);
+  // The band is cut by the panorama's end; none at all below the last row.
+  mask(cv::Rect(100, 50, 10, 47)).setTo(255);  // now rows 20..96
+  const auto tall = pp::extract_regions(mask, cv::Mat(), cv::Mat::zeros(mask.size(), CV_8UC3), spec, 3);
+  const auto t = std::find_if(tall.begin(), tall.end(), [](const pp::Region& r) { return r.bbox.y == 10; });
+  ASSERT_NE(t, tall.end());
+  EXPECT_EQ(pp::region_bottom_band(mask, cv::Mat(), *t, spec, 0, 6, band).area_px, 10.0 * 3);  // rows 97..99
+  EXPECT_EQ(pp::region_bottom_band(mask, cv::Mat(), *t, spec, 3, 6, band).area_px, 0.0);
+  EXPECT_EQ(pp::region_bottom_band(cv::Mat::zeros(5, 5, CV_8UC1), cv::Mat(), *t, spec, 2, 6, band).area_px, 0.0);
+}
+
+namespace {
+
+// A person-like textured cylinder standing on a textured floor, optionally behind a nearer textured
+// crate-like cylinder that hides its lower part; a far textured sphere behind everything. Rendered
+// through the camera model (half-size images), with both cameras' panorama masks of what is visible
+// of the person (what segmentation gives).
+struct OcclusionScene {
+  pg::Rig rig = Scene::half_size(pg::default_rig());
+  pg::StereoRig stereo{rig};
+  pp::PanoramaSpec spec;
+  double floor_rig_z = -1.35;  // the floor 1.25 m below the pivot, the rig origin 0.10 m above it
+  Surface person, crate;
+  bool with_crate, with_floor;
+  cv::Mat bgr1, bgr3, mask1, mask3;
+  pp::Region r1, r3;
+
+  double person_dist_m;
+  OcclusionScene(double person_dist_m_, double person_bottom_z, bool crate_in_front, bool floor_seen)
+      : with_crate(crate_in_front), with_floor(floor_seen), person_dist_m(person_dist_m_) {
+    const auto ring = pg::PanoramaSpec::for_mirror(rig.omni1.mirror, 720, 2, pg::PanoramaProjection::kEquirectangular);
+    spec.width_px = 720;
+    spec.elevation_min_rad = ring.elevation_min_rad;
+    spec.elevation_max_rad = ring.elevation_max_rad;
+    spec.height_px = static_cast<int>(std::lround((ring.elevation_max_rad - ring.elevation_min_rad) / (0.5 * kDeg)));
+    person = {rig.f1(), person_dist_m, 60 * kDeg, 5 * kDeg, person_bottom_z, 0.40};
+    crate = {rig.f1(), 1.6, 60 * kDeg, 9 * kDeg, floor_rig_z, -0.75};
+    bgr1 = render_view(stereo.camera1());
+    bgr3 = render_view(stereo.camera3());
+    mask1 = person_mask(rig.f1(), r1);
+    mask3 = person_mask(rig.f3(), r3);
+  }
+  // What a ray from o along d hits first: 0 nothing of the scene, 1 the person, 2 the crate, 3 the floor.
+  int first_hit(const Eigen::Vector3d& o, const Eigen::Vector3d& d, Eigen::Vector3d& x) const {
+    int what = 0;
+    double best = 1e9;
+    Eigen::Vector3d h;
+    if (const double t = person.hit(o, d, h); t > 0 && t < best) best = t, x = h, what = 1;
+    if (with_crate)
+      if (const double t = crate.hit(o, d, h); t > 0 && t < best) best = t, x = h, what = 2;
+    if (with_floor && d.z() < 0)
+      if (const double t = (floor_rig_z - o.z()) / d.z(); t > 0 && t < best) best = t, x = o + t * d, what = 3;
+    return what;
+  }
+  cv::Mat render_view(const pg::OmniCamera& cam) const {
+    const auto& k = cam.calibration().intrinsics;
+    cv::Mat img(k.height_px, k.width_px, CV_8UC3, cv::Scalar::all(0));
+    for (int v = 0; v < k.height_px; ++v)
+      for (int u = 0; u < k.width_px; ++u) {
+        const auto bp = cam.back_project(Eigen::Vector2d(u, v));
+        if (!bp.valid()) continue;
+        Eigen::Vector3d x;
+        double g;
+        switch (first_hit(cam.viewpoint(), bp.ray, x)) {
+          case 1: g = texture(std::atan2(x.y() - person.f1.y(), x.x() - person.f1.x()) * person_dist_m * 50.0, x.z() * 50.0); break;
+          case 2: g = texture(std::atan2(x.y() - crate.f1.y(), x.x() - crate.f1.x()) * 1.6 * 50.0 + 100.0, x.z() * 50.0 + 100.0); break;
+          case 3: g = texture(x.x() * 50.0 + 300.0, x.y() * 50.0 + 200.0); break;
+          default: {
+            const Eigen::Vector3d o = cam.viewpoint(), d = bp.ray;
+            const double b = o.dot(d), c = o.squaredNorm() - 64.0;
+            const Eigen::Vector3d w = o + (-b + std::sqrt(b * b - c)) * d;
+            g = texture(std::atan2(w.y(), w.x()) * 8.0 * 60.0 + 200.0, w.z() * 60.0 + 300.0);
+          }
+        }
+        img.at<cv::Vec3b>(v, u) = cv::Vec3b::all(static_cast<std::uint8_t>(std::clamp(g, 0.0, 255.0)));
+      }
+    return img;
+  }
+  cv::Mat person_mask(const Eigen::Vector3d& view, pp::Region& region) const {
+    cv::Mat m = cv::Mat::zeros(spec.height_px, spec.width_px, CV_8UC1);
+    for (int i = 0; i < spec.height_px; ++i)
+      for (int j = 0; j < spec.width_px; ++j) {
+        Eigen::Vector3d x;
+        if (first_hit(view, spec.direction(j, i), x) == 1) m.at<std::uint8_t>(i, j) = 255;
+      }
+    const auto regions = pp::extract_regions(m, cv::Mat(), cv::Mat::zeros(m.size(), CV_8UC3), spec, 10);
+    EXPECT_EQ(regions.size(), 1u);
+    if (!regions.empty()) region = regions[0];
+    return m;
+  }
+  // The pipeline's reported point for the person (matched, starting on the centroid ray at its distance).
+  pp::StereoObject report(const pp::PipelineConfig& c) const {
+    const pp::Pipeline p(rig, c);
+    EXPECT_EQ(p.panorama().height_px, spec.height_px);
+    pp::StereoObject o;
+    o.r1 = r1, o.r3 = r3;
+    const Eigen::Vector3d dir = spec.direction(r1.col, r1.row);
+    o.point_m = rig.f1() + person_dist_m / std::hypot(dir.x(), dir.y()) * dir;
+    std::vector<pp::StereoObject> objs{o};
+    p.refine(objs, bgr1, bgr3, mask1, mask3, Eigen::Matrix3d::Identity());
+    return objs[0];
+  }
+};
+
+pp::PipelineConfig occlusion_config() {
+  pp::PipelineConfig c;
+  c.refine = config_for_half_size();
+  c.direction = pp::PipelineConfig::Direction::kExtentCentre;
+  c.floor_z_m = -1.25;
+  c.surface_to_centre = 0.0;  // the test surfaces are thin shells: their surface is their centre
+  return c;
+}
+
+}  // namespace
+
+TEST(OccludedBottom, BottomHiddenByANearerObjectStandsOnTheFloor) {
+  // The person (rig z −1.35 … 0.40, centre −0.475) 2.4 m away behind a crate 1.6 m away whose top
+  // (−0.75) hides it below ≈ −1.16 from 1-omni: the visible part's extent centre is ≈ 0.1 m high.
+  const OcclusionScene s(2.4, -1.35, true, true);
+  ASSERT_GT(s.r1.area_px, 200.0);
+  ASSERT_GT(s.r3.area_px, 200.0);
+  const double centre_z = 0.5 * (-1.35 + 0.40);
+  const pp::StereoObject o = s.report(occlusion_config());
+  ASSERT_TRUE(o.refined);
+  EXPECT_NEAR(o.point_m.z(), centre_z, 0.03);
+  EXPECT_FALSE(o.height_m) << "the crate's top is not the person's bottom: nothing to remember";
+  ASSERT_TRUE(o.top_z_m);
+  EXPECT_NEAR(*o.top_z_m, 0.40, 0.03);
+
+  auto off = occlusion_config();
+  off.occluder_depth_share = 0.0;
+  const pp::StereoObject measured = s.report(off);
+  EXPECT_GT(measured.point_m.z(), centre_z + 0.06) << "without the rule: the visible part's extent centre";
+  EXPECT_TRUE(measured.height_m);
+  // Without a floor height there is no prior to use: the visible extent stays.
+  auto no_floor = occlusion_config();
+  no_floor.floor_z_m.reset();
+  EXPECT_NEAR(s.report(no_floor).point_m.z(), measured.point_m.z(), 1e-9);
+}
+
+TEST(OccludedBottom, OwnBottomOnFreeFloorOrOverTheWallIsMeasured) {
+  // Feet on the floor 5 m away, nothing in front: the floor band just below the feet is nearer than
+  // the person (≈ 0.83 of its depth: beyond the 0.88 of the object test alone) but is the floor, so
+  // the bottom is its own.
+  const OcclusionScene on_floor(5.0, -1.35, false, true);
+  const pp::StereoObject o = on_floor.report(occlusion_config());
+  ASSERT_TRUE(o.refined);
+  ASSERT_TRUE(o.height_m) << "a bottom of its own is measured and remembered";
+  EXPECT_NEAR(*o.height_m, 1.75, 0.05);
+  EXPECT_NEAR(o.point_m.z(), 0.5 * (-1.35 + 0.40), 0.03);
+  // A body hanging above the floor (rig z −0.6 … 0.40) in front of the far wall: its bottom is its own.
+  const OcclusionScene hanging(2.4, -0.6, false, false);
+  const pp::StereoObject h = hanging.report(occlusion_config());
+  ASSERT_TRUE(h.height_m);
+  EXPECT_NEAR(*h.height_m, 1.0, 0.05);
+  EXPECT_NEAR(h.point_m.z(), 0.5 * (-0.6 + 0.40), 0.03);
 }

@@ -81,6 +81,14 @@ struct ElevationExtent {
 ElevationExtent region_elevation_extent(const cv::Mat& mask, const cv::Mat& valid, const Region& r,
                                         const PanoramaSpec& spec);
 
+// The band of panorama pixels just below a region's bottom edge (largest component inside r.bbox):
+// in each column whose lowest region pixel is within 2 rows of the bottom row, the rows
+// bottom + skip_rows + 1 … bottom + skip_rows + rows, where seen (`valid`, may be empty) and not
+// flagged in `mask` (another mover). Written into `band` (CV_8UC1, panorama-sized, 255 on the band);
+// the returned Region has the band's bbox and centroid (area 0 when there is none).
+Region region_bottom_band(const cv::Mat& mask, const cv::Mat& valid, const Region& r, const PanoramaSpec& spec,
+                          int skip_rows, int rows, cv::Mat& band);
+
 // Median over the rows of the region (largest component inside r.bbox) of its angular width, rad of
 // azimuth: the width of a person's body without the swing of arms or legs. 0 when empty.
 double region_median_width_rad(const cv::Mat& mask, const Region& r, const PanoramaSpec& spec);
