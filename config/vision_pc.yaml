@@ -75,10 +75,10 @@ stereo:
                                      #   share with its top in place, has its bottom hidden (furniture in front): centre =
                                      #   top − half the remembered height (0: off)
   hidden_bottom_top_tolerance_m: 0.1 # [0, 1] m; "top in place": within this of its top when last seen whole
-  occluder_depth_share: 0.12         # [0, 0.9] extent_centre (needs floor_z_m, refine): the band just below 1-omni's
-                                     #   region correlated nearer than (1 − this) × both the object's depth and the
-                                     #   floor's there: an occluder's top edge (crate, sofa), not the object's bottom:
-                                     #   centre = middle of top and floor (or top − half the remembered height) (0: off)
+  occluder_depth_share: 0.12         # [0, 0.9] extent_centre (needs floor_z_m, refine): a bottom edge > 0.1 m above the
+                                     #   floor whose band just below (1-omni) correlates nearer than (1 − this) × the
+                                     #   object's depth is an occluder's top (crate, sofa): centre = middle of top and
+                                     #   floor (or top − half the remembered height) (0: off)
 
 tracking:
   gate_deg: 15.0                     # [0.5, 45] deg around the predicted direction

@@ -15,6 +15,9 @@ namespace panohead::perception {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
+// A bottom edge within this of the floor is taken for the object's own floor contact (4 panorama
+// rows at 3 m, more than the edges' jitter): no occluder test there (it costs a band correlation).
+constexpr double kFloorContactM = 0.1;
 
 double elapsed_ms(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
@@ -272,7 +275,7 @@ void apply_remembered_heights(std::unordered_map<int, RememberedExtent>& memory,
 }
 
 bool Pipeline::bottom_hidden_by_occluder(const StereoObject& o, const cv::Mat& bgr1, const cv::Mat& bgr3,
-                                         const cv::Mat& mask1, const Eigen::Matrix3d& r_base_rig, double floor_z_m) const {
+                                         const cv::Mat& mask1) const {
   if (!(config_.occluder_depth_share > 0.0) || !config_.refine.enabled) return false;
   // The band below the region: 2 rows skipped (the mover's unflagged margin), 8 rows (4°) correlated.
   cv::Mat band;
@@ -284,16 +287,7 @@ bool Pipeline::bottom_hidden_by_occluder(const StereoObject& o, const cv::Mat& b
   // Search about the object's own depth (horizontal distance from F1) along the band's ray.
   const double d1 = std::hypot(o.point_m.x() - f1.x(), o.point_m.y() - f1.y());
   const RefinedDepth r = refiner_.refine(bgr1, bgr3, band, b, f1 + ray * (d1 / horizontal));
-  if (!r.valid) return false;
-  const double keep = 1.0 - config_.occluder_depth_share;
-  if (!(r.depth_m < keep * std::hypot(o.point_m.x() - f2.x(), o.point_m.y() - f2.y()))) return false;
-  // The floor's depth along the band's ray (base axes about the rig origin; a ray that does not go
-  // down never meets the floor: then only something in front can be there).
-  const Eigen::Vector3d f1_b = r_base_rig * f1, ray_b = r_base_rig * ray;
-  if (!(f1_b.z() > floor_z_m)) return false;  // a camera below the floor: the floor value is wrong
-  if (!(ray_b.z() < 0.0)) return true;
-  const Eigen::Vector3d floor_m = r_base_rig.transpose() * Eigen::Vector3d(f1_b + ray_b * ((floor_z_m - f1_b.z()) / ray_b.z()));
-  return r.depth_m < keep * std::hypot(floor_m.x() - f2.x(), floor_m.y() - f2.y());
+  return r.valid && r.depth_m < (1.0 - config_.occluder_depth_share) * std::hypot(o.point_m.x() - f2.x(), o.point_m.y() - f2.y());
 }
 
 void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, const cv::Mat& bgr3,
@@ -338,7 +332,7 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
       const cv::Mat* mask[2] = {&mask1, &mask3};
       const Eigen::Vector3d view[2] = {rig_.f1(), rig_.f3()};
       const Eigen::Vector3d x_b = r_base_rig * o.point_m;
-      double top_sum = 0.0, centre_sum = 0.0, height_sum = 0.0;
+      double top_sum = 0.0, centre_sum = 0.0, height_sum = 0.0, bottom_sum = 0.0;
       int n_top = 0, n_full = 0;
       bool bottom_cut_everywhere = true;
       for (std::size_t c = 0; c < 2; ++c) {
@@ -355,14 +349,18 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
         top_sum += z_top, ++n_top;
         if (!e.bottom_seen) continue;
         const double z_bottom = base_z(e.bottom_rad);
-        centre_sum += 0.5 * (z_top + z_bottom), height_sum += z_top - z_bottom, ++n_full;
+        centre_sum += 0.5 * (z_top + z_bottom), height_sum += z_top - z_bottom, bottom_sum += z_bottom, ++n_full;
       }
       if (n_top > 0) o.top_z_m = top_sum / n_top;
       const Eigen::Matrix3d r_bh = r_base_rig * r_hr_.transpose();
       const std::optional<double> floor_z =
           config_.floor_z_m ? std::optional<double>(*config_.floor_z_m - (r_bh * rig_.mounting.translation_m).z()) : std::nullopt;
-      const bool occluded = n_full > 0 && floor_z && refine_it[static_cast<std::size_t>(&o - objects.data())] &&
-                            bottom_hidden_by_occluder(o, bgr1, bgr3, mask1, r_base_rig, *floor_z);
+      // A bottom edge at the floor is where the object stands (its own: the floor just in front of a
+      // far person's feet correlates nearer than the person too); only one above it can be an
+      // occluder's top (and only there would the floor prior change the centre).
+      const bool occluded = n_full > 0 && floor_z && bottom_sum / n_full > *floor_z + kFloorContactM &&
+                            refine_it[static_cast<std::size_t>(&o - objects.data())] &&
+                            bottom_hidden_by_occluder(o, bgr1, bgr3, mask1);
       if (n_full > 0 && !occluded) {
         o.height_m = height_sum / n_full;
         o.point_m = r_base_rig.transpose() * Eigen::Vector3d(x_b.x(), x_b.y(), centre_sum / n_full);

@@ -427,9 +427,9 @@ TEST(OccludedBottom, BottomHiddenByANearerObjectStandsOnTheFloor) {
 }
 
 TEST(OccludedBottom, OwnBottomOnFreeFloorOrOverTheWallIsMeasured) {
-  // Feet on the floor 5 m away, nothing in front: the floor band just below the feet is nearer than
-  // the person (≈ 0.83 of its depth: beyond the 0.88 of the object test alone) but is the floor, so
-  // the bottom is its own.
+  // Feet on the floor 5 m away, nothing in front: the floor band just below the feet correlates
+  // nearer than the person (≈ 0.84 of its depth, below the 0.88 of the band test), but a bottom edge
+  // at the floor is the object's own contact: measured.
   const OcclusionScene on_floor(5.0, -1.35, false, true);
   const pp::StereoObject o = on_floor.report(occlusion_config());
   ASSERT_TRUE(o.refined);

@@ -77,14 +77,13 @@ struct PipelineConfig {
   std::optional<double> floor_z_m = -1.25;
   HiddenBottomRule hidden_bottom;
   // Bottom hidden by something in front, seen in this frame (extent_centre, needs floor_z_m and the
-  // full-res step): the band of 8 panorama rows just below 1-omni's region (2 rows left out: the
-  // mover's own unflagged margin) is correlated like an ROI; when its depth is below (1 − this) ×
-  // the object's depth AND below (1 − this) × the floor's depth along the band's ray, the region's
-  // bottom edge is an occluder's top contour (a crate, a sofa, a ball in front of a person's feet),
-  // not the object's: its extent is not measured nor remembered, and its centre is the middle of
-  // its top and the floor (or its top − half its remembered height). The floor test keeps a person's
-  // own feet on free floor (the floor below them is nearer than the person too); the object test
-  // keeps an arm or ball over the wall behind it. 0: off.
+  // full-res step): when the bottom edge is more than 0.1 m above the floor (at the floor it is the
+  // object's own contact), the band of 8 panorama rows just below 1-omni's region (2 rows left out:
+  // the mover's own unflagged margin) is correlated like an ROI; a depth below (1 − this) × the
+  // object's depth means the region's bottom edge is the top contour of something in front (a crate,
+  // a sofa, a ball before a person's feet), not the object's: its extent is neither measured nor
+  // remembered, and its centre is the middle of its top and the floor (or its top − half its
+  // remembered height). Below an arm or a ball in the air the band is what is behind it. 0: off.
   double occluder_depth_share = 0.12;
   bool parallel = true;                 // both cameras on two threads
   // Which segmentation feeds matching: ours, or OpenCV MOG2 on the same panoramas (the baseline).
@@ -168,10 +167,8 @@ class Pipeline {
               const cv::Mat& mask1, const cv::Mat& mask3, const Eigen::Matrix3d& r_base_rig) const;
 
  private:
-  // The occluder test of PipelineConfig::occluder_depth_share for object o (its point at its depth);
-  // floor_z_m: the floor's base-axes z about the rig origin.
-  bool bottom_hidden_by_occluder(const StereoObject& o, const cv::Mat& bgr1, const cv::Mat& bgr3, const cv::Mat& mask1,
-                                 const Eigen::Matrix3d& r_base_rig, double floor_z_m) const;
+  // The band correlation of PipelineConfig::occluder_depth_share for object o (its point at its depth).
+  bool bottom_hidden_by_occluder(const StereoObject& o, const cv::Mat& bgr1, const cv::Mat& bgr3, const cv::Mat& mask1) const;
   PipelineConfig config_;
   geometry::Rig rig_;
   geometry::StereoRig stereo_;
