@@ -15,6 +15,9 @@ namespace panohead::perception {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
+// A bottom edge within this of the floor is taken for the object's own floor contact (4 panorama
+// rows at 3 m, more than the edges' jitter): no occluder test there (it costs a band correlation).
+constexpr double kFloorContactM = 0.1;
 
 double elapsed_ms(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
@@ -118,6 +121,7 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
   else st.fail("direction", "must be centroid or extent_centre, not '" + dir + "'");
   c.hidden_bottom.height_share = st.number("hidden_bottom_share", 0.0, 0.9, c.hidden_bottom.height_share);
   c.hidden_bottom.top_tolerance_m = st.number("hidden_bottom_top_tolerance_m", 0.0, 1.0, c.hidden_bottom.top_tolerance_m);
+  c.occluder_depth_share = st.number("occluder_depth_share", 0.0, 0.9, c.occluder_depth_share);
   // The floor's height is an installation parameter: base-frame z in m, or "none" (not known: no prior).
   if (st.has("floor_z_m")) {
     const std::string floor = st.text("floor_z_m");
@@ -273,6 +277,22 @@ void apply_remembered_heights(std::unordered_map<int, RememberedExtent>& memory,
   });
 }
 
+bool Pipeline::bottom_hidden_by_occluder(const StereoObject& o, const cv::Mat& bgr1, const cv::Mat& bgr3,
+                                         const cv::Mat& mask1) const {
+  if (!(config_.occluder_depth_share > 0.0) || !config_.refine.enabled) return false;
+  // The band below the region: 2 rows skipped (the mover's unflagged margin), 8 rows (4°) correlated.
+  cv::Mat band;
+  const Region b = region_bottom_band(mask1, maps_[0].valid, o.r1, spec_, 2, 8, band);
+  if (b.area_px <= 0) return false;
+  const Eigen::Vector3d f1 = rig_.f1(), f2 = rig_.f2(), ray = direction(b.azimuth_rad, b.elevation_rad);
+  const double horizontal = std::hypot(ray.x(), ray.y());
+  if (!(horizontal > 1e-6)) return false;
+  // Search about the object's own depth (horizontal distance from F1) along the band's ray.
+  const double d1 = std::hypot(o.point_m.x() - f1.x(), o.point_m.y() - f1.y());
+  const RefinedDepth r = refiner_.refine(bgr1, bgr3, band, b, f1 + ray * (d1 / horizontal));
+  return r.valid && r.depth_m < (1.0 - config_.occluder_depth_share) * std::hypot(o.point_m.x() - f2.x(), o.point_m.y() - f2.y());
+}
+
 void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, const cv::Mat& bgr3,
                       const cv::Mat& mask1, const cv::Mat& mask3, const Eigen::Matrix3d& r_base_rig) const {
   // The time of the full-res step grows with the number of objects (a segmentation that fails, e.g.
@@ -315,7 +335,7 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
       const cv::Mat* mask[2] = {&mask1, &mask3};
       const Eigen::Vector3d view[2] = {rig_.f1(), rig_.f3()};
       const Eigen::Vector3d x_b = r_base_rig * o.point_m;
-      double top_sum = 0.0, centre_sum = 0.0, height_sum = 0.0;
+      double top_sum = 0.0, centre_sum = 0.0, height_sum = 0.0, bottom_sum = 0.0;
       int n_top = 0, n_full = 0;
       bool bottom_cut_everywhere = true;
       for (std::size_t c = 0; c < 2; ++c) {
@@ -332,21 +352,28 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
         top_sum += z_top, ++n_top;
         if (!e.bottom_seen) continue;
         const double z_bottom = base_z(e.bottom_rad);
-        centre_sum += 0.5 * (z_top + z_bottom), height_sum += z_top - z_bottom, ++n_full;
+        centre_sum += 0.5 * (z_top + z_bottom), height_sum += z_top - z_bottom, bottom_sum += z_bottom, ++n_full;
       }
       if (n_top > 0) o.top_z_m = top_sum / n_top;
-      if (n_full > 0) {
+      const Eigen::Matrix3d r_bh = r_base_rig * r_hr_.transpose();
+      const std::optional<double> floor_z =
+          config_.floor_z_m ? std::optional<double>(*config_.floor_z_m - (r_bh * rig_.mounting.translation_m).z()) : std::nullopt;
+      // A bottom edge at the floor is where the object stands (its own: the floor just in front of a
+      // far person's feet correlates nearer than the person too); only one above it can be an
+      // occluder's top (and only there would the floor prior change the centre).
+      const bool occluded = n_full > 0 && floor_z && bottom_sum / n_full > *floor_z + kFloorContactM &&
+                            refine_it[static_cast<std::size_t>(&o - objects.data())] &&
+                            bottom_hidden_by_occluder(o, bgr1, bgr3, mask1);
+      if (n_full > 0 && !occluded) {
         o.height_m = height_sum / n_full;
         o.point_m = r_base_rig.transpose() * Eigen::Vector3d(x_b.x(), x_b.y(), centre_sum / n_full);
-      } else if (n_top > 0 && bottom_cut_everywhere && config_.floor_z_m) {
-        // Floor prior: the field of view cuts the bottom in every camera (a near person's feet), so the
-        // object is taken to stand on the floor. Only here: a bottom edge seen above the floor (an arm,
-        // a ball, a person behind furniture) is the object's own, and the extent above applies. The
+      } else if (n_top > 0 && (bottom_cut_everywhere || occluded) && floor_z) {
+        // Floor prior: the field of view cuts the bottom in every camera (a near person's feet), or an
+        // occluder in front hides it (above), so the object is taken to stand on the floor. Not for a
+        // bottom edge of its own seen above the floor (an arm, a ball): the extent above applies. The
         // floor is given about the neck pivot; top_z_m is about the rig origin, at R_BH·t_HR.
-        const Eigen::Matrix3d r_bh = r_base_rig * r_hr_.transpose();
-        const double floor_z = *config_.floor_z_m - (r_bh * rig_.mounting.translation_m).z();
-        if (*o.top_z_m > floor_z)
-          o.point_m = r_base_rig.transpose() * Eigen::Vector3d(x_b.x(), x_b.y(), 0.5 * (*o.top_z_m + floor_z));
+        if (*o.top_z_m > *floor_z)
+          o.point_m = r_base_rig.transpose() * Eigen::Vector3d(x_b.x(), x_b.y(), 0.5 * (*o.top_z_m + *floor_z));
       }
     }
     set_direction_from_point(o, rig_.f2());
