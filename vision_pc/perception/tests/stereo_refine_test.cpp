@@ -347,7 +347,7 @@ struct OcclusionScene {
       for (int u = 0; u < k.width_px; ++u) {
         const auto bp = cam.back_project(Eigen::Vector2d(u, v));
         if (!bp.valid()) continue;
-        Eigen::Vector3d x;
+        Eigen::Vector3d x = Eigen::Vector3d::Zero();  // set by first_hit when it hits something
         double g;
         switch (first_hit(cam.viewpoint(), bp.ray, x)) {
           case 1: g = texture(std::atan2(x.y() - person.f1.y(), x.x() - person.f1.x()) * person_dist_m * 50.0, x.z() * 50.0); break;
