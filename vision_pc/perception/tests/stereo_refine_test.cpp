@@ -60,28 +60,35 @@ struct Surface {
   }
 };
 
-cv::Mat render(const pg::OmniCamera& cam, const Surface& s, bool flat_object) {
+// Far wall: a sphere of 8 m about the rig origin, 17 mm texels.
+double far_wall_grey(const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+  const double b = o.dot(d), c = o.squaredNorm() - 64.0;
+  const Eigen::Vector3d w = o + (-b + std::sqrt(b * b - c)) * d;
+  return texture(std::atan2(w.y(), w.x()) * 8.0 * 60.0 + 200.0, w.z() * 60.0 + 300.0);
+}
+
+// The camera's image by ray casting: grey(viewpoint, ray) for every pixel with a mirror ray.
+template <class Grey>
+cv::Mat render_omni(const pg::OmniCamera& cam, Grey grey) {
   const auto& k = cam.calibration().intrinsics;
   cv::Mat img(k.height_px, k.width_px, CV_8UC3, cv::Scalar::all(0));
   for (int v = 0; v < k.height_px; ++v)
     for (int u = 0; u < k.width_px; ++u) {
       const auto bp = cam.back_project(Eigen::Vector2d(u, v));
       if (!bp.valid()) continue;
-      Eigen::Vector3d x;
-      double g;
-      if (s.hit(cam.viewpoint(), bp.ray, x) > 0) {
-        const double az = std::atan2(x.y() - s.f1.y(), x.x() - s.f1.x());
-        g = flat_object ? 90.0 : texture(az * s.axis_dist_m * 50.0, x.z() * 50.0);  // 2 cm texels
-      } else {
-        // Far wall: a sphere of 8 m about the rig origin.
-        const Eigen::Vector3d o = cam.viewpoint(), d = bp.ray;
-        const double b = o.dot(d), c = o.squaredNorm() - 64.0;
-        const Eigen::Vector3d w = o + (-b + std::sqrt(b * b - c)) * d;
-        g = texture(std::atan2(w.y(), w.x()) * 8.0 * 60.0 + 200.0, w.z() * 60.0 + 300.0);  // 17 mm texels
-      }
+      const double g = grey(cam.viewpoint(), bp.ray);
       img.at<cv::Vec3b>(v, u) = cv::Vec3b::all(static_cast<std::uint8_t>(std::clamp(g, 0.0, 255.0)));
     }
   return img;
+}
+
+cv::Mat render(const pg::OmniCamera& cam, const Surface& s, bool flat_object) {
+  return render_omni(cam, [&](const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+    Eigen::Vector3d x;
+    if (s.hit(o, d, x) <= 0) return far_wall_grey(o, d);
+    const double az = std::atan2(x.y() - s.f1.y(), x.x() - s.f1.x());
+    return flat_object ? 90.0 : texture(az * s.axis_dist_m * 50.0, x.z() * 50.0);  // 2 cm texels
+  });
 }
 
 struct Scene {
@@ -341,28 +348,15 @@ struct OcclusionScene {
     return what;
   }
   cv::Mat render_view(const pg::OmniCamera& cam) const {
-    const auto& k = cam.calibration().intrinsics;
-    cv::Mat img(k.height_px, k.width_px, CV_8UC3, cv::Scalar::all(0));
-    for (int v = 0; v < k.height_px; ++v)
-      for (int u = 0; u < k.width_px; ++u) {
-        const auto bp = cam.back_project(Eigen::Vector2d(u, v));
-        if (!bp.valid()) continue;
-        Eigen::Vector3d x = Eigen::Vector3d::Zero();  // set by first_hit when it hits something
-        double g;
-        switch (first_hit(cam.viewpoint(), bp.ray, x)) {
-          case 1: g = texture(std::atan2(x.y() - person.f1.y(), x.x() - person.f1.x()) * person_dist_m * 50.0, x.z() * 50.0); break;
-          case 2: g = texture(std::atan2(x.y() - crate.f1.y(), x.x() - crate.f1.x()) * 1.6 * 50.0 + 100.0, x.z() * 50.0 + 100.0); break;
-          case 3: g = texture(x.x() * 50.0 + 300.0, x.y() * 50.0 + 200.0); break;
-          default: {
-            const Eigen::Vector3d o = cam.viewpoint(), d = bp.ray;
-            const double b = o.dot(d), c = o.squaredNorm() - 64.0;
-            const Eigen::Vector3d w = o + (-b + std::sqrt(b * b - c)) * d;
-            g = texture(std::atan2(w.y(), w.x()) * 8.0 * 60.0 + 200.0, w.z() * 60.0 + 300.0);
-          }
-        }
-        img.at<cv::Vec3b>(v, u) = cv::Vec3b::all(static_cast<std::uint8_t>(std::clamp(g, 0.0, 255.0)));
+    return render_omni(cam, [&](const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+      Eigen::Vector3d x = Eigen::Vector3d::Zero();  // set by first_hit when it hits something
+      switch (first_hit(o, d, x)) {
+        case 1: return texture(std::atan2(x.y() - person.f1.y(), x.x() - person.f1.x()) * person_dist_m * 50.0, x.z() * 50.0);
+        case 2: return texture(std::atan2(x.y() - crate.f1.y(), x.x() - crate.f1.x()) * 1.6 * 50.0 + 100.0, x.z() * 50.0 + 100.0);
+        case 3: return texture(x.x() * 50.0 + 300.0, x.y() * 50.0 + 200.0);
+        default: return far_wall_grey(o, d);
       }
-    return img;
+    });
   }
   cv::Mat person_mask(const Eigen::Vector3d& view, pp::Region& region) const {
     cv::Mat m = cv::Mat::zeros(spec.height_px, spec.width_px, CV_8UC1);
