@@ -109,6 +109,11 @@ def test_gaze_stream_deadline_holds(server):
     # Stream stops: the 500 ms deadline (qos.xml) must bring the neck back to READY (hold).
     assert c.wait_until(lambda cl: cl.status and cl.status.mode == T.Mode.READY, 3), "deadline miss not handled"
     assert time.monotonic() - t0 >= 0.3
+    # Client.statuses keeps every status taken, in order: tracking, then the hold's READY.
+    modes = [st.mode for st in c.statuses]
+    i = modes.index(T.Mode.TRACKING)
+    assert T.Mode.READY in modes[i:], modes
+    assert [st.stamp_ns for st in c.statuses] == sorted(st.stamp_ns for st in c.statuses)
     # A stream sample from a non-owner is rejected and counted, not applied.
     other = _client(domain, env)
     before = c.status.rejected_stream_samples
