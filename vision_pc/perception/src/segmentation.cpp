@@ -506,6 +506,20 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     }
     fused_ghosts = remove_fused_ghosts(seen_gray, noise_sigma, cur_edge, bg_edge, mask_);
   }
+  // A mover fused to a ghost larger than itself (its own copy, which the first frames stored as
+  // still, a few pixels behind) makes the whole region fail the outline test: split such a region
+  // like a fused ghost and keep what has its outline in frame t (stored like fused ghosts: the
+  // parts split off are not absorbed). Not at the bootstrap frame: its background has holes where
+  // both stored frames were moving, whose borders are strong outlines in it (unseen = 0).
+  if (config_.ghost_edge_ratio > 0 && config_.static_change_share > 0 && !bootstrap && !ghosts.empty() &&
+      !stack_.empty() && cv::countNonZero(ghosts) > 0) {
+    cv::Mat parts = rescue_movers_from_ghosts(seen_gray, noise_sigma, cur_edge, bg_edge, ghosts, mask_);
+    if (!parts.empty()) {
+      if (fused_ghosts.empty()) fused_ghosts = parts;
+      else cv::bitwise_or(fused_ghosts, parts, fused_ghosts);
+    }
+  }
+  if (!ghosts.empty()) cv::dilate(ghosts, ghosts, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
   // Static regions leave the output but stay out of the background (they are stored as moving):
   // a mover that only paused (an oscillation's turning point) must not be learnt, and one that
   // stopped is learnt by the median's fallback in ≈ N/2 frames, silently.
@@ -692,8 +706,97 @@ cv::Mat MotionSegmenter::remove_ghosts(const cv::Mat& cur_edge, const cv::Mat& b
         o[j] = 255;
       }
   }
-  cv::dilate(out, out, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
   return out;
+}
+
+cv::Mat MotionSegmenter::rescue_movers_from_ghosts(const cv::Mat& cur, double sigma, const cv::Mat& cur_edge,
+                                                   const cv::Mat& bg_edge, cv::Mat& ghosts, cv::Mat& mask) const {
+  // A ghost region that changed since t−1 (by the static test's rule) holds more than the place an
+  // object left: the place is unchanged once the object is gone. Split it as a fused ghost (its
+  // unchanged parts whose stretch of the outline is stronger in the background) and test what is
+  // left as a region again: a remainder with its outline in frame t is a mover fused to a ghost
+  // larger than itself — e.g. a body striped along its motion whose own copy the first frames
+  // stored as still (its unchanged interior is not labelled by the bootstrap's differencing).
+  // Such a region's remainder returns to `mask` and leaves `ghosts`; returns the parts split off.
+  cv::Mat changed = ghosts.clone();
+  remove_static_regions(cur, sigma, changed);
+  if (cv::countNonZero(changed) == 0) return {};
+  cv::Mat remainder = changed.clone();
+  const cv::Mat split = remove_fused_ghosts(cur, sigma, cur_edge, bg_edge, remainder);
+  if (cv::countNonZero(split) == 0) return {};  // nothing split off: the region is the ghost it was judged
+  cv::Mat labels;
+  const int n = cv::connectedComponents(changed, labels, 8, CV_32S);
+  // A mover's interior that its motion leaves unchanged lies, in its row, between its changed
+  // trailing and leading edges; the place an object left lies outside them. Split-off pixels
+  // between the first and last changed pixel of their region's row go back to the remainder.
+  // (Labels do not wrap at the seam: a span never crosses it.)
+  {
+    const cv::Mat& prev = stack_.front().gray;
+    const auto sigma2 = static_cast<float>(sigma * sigma);
+    const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
+    const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
+    std::vector<int> first(static_cast<std::size_t>(n)), last(static_cast<std::size_t>(n));
+    for (int i = 0; i < mask.rows; ++i) {
+      std::fill(first.begin(), first.end(), mask.cols);
+      std::fill(last.begin(), last.end(), -1);
+      const int* l = labels.ptr<int>(i);
+      const float* c = cur.ptr<float>(i);
+      const float* p = prev.ptr<float>(i);
+      const float* g2 = gradient_noise_.ptr<float>(i);
+      for (int j = 0; j < mask.cols; ++j) {
+        if (!l[j]) continue;
+        const float d = c[j] - p[j];
+        if (d * d <= thr2 * (sigma2 + delta2 * g2[j])) continue;  // unchanged (NaN: changed)
+        const auto k = static_cast<std::size_t>(l[j]);
+        first[k] = std::min(first[k], j);
+        last[k] = std::max(last[k], j);
+      }
+      const auto* sp = split.ptr<std::uint8_t>(i);
+      auto* r = remainder.ptr<std::uint8_t>(i);
+      for (int j = 0; j < mask.cols; ++j) {
+        const auto k = static_cast<std::size_t>(l[j]);
+        if (k && sp[j] && j > first[k] && j < last[k]) r[j] = 255;
+      }
+    }
+  }
+  // The remainder is judged as the split parts are, by its own stretch of the region's outline
+  // (where it faces the parts split off, frame t and the background both hold the mover's copy).
+  const int w = mask.cols, h = mask.rows;
+  std::vector<int> kept(static_cast<std::size_t>(n), 0), outline(kept.size(), 0);
+  std::vector<double> edge_cur(kept.size(), 0.0), edge_bg(kept.size(), 0.0);
+  for (int i = 0; i < h; ++i) {
+    const int* l = labels.ptr<int>(i);
+    const auto* r = remainder.ptr<std::uint8_t>(i);
+    for (int j = 0; j < w; ++j) {
+      if (!r[j]) continue;
+      const auto k = static_cast<std::size_t>(l[j]);
+      ++kept[k];
+      const bool edge = (i > 0 && !changed.at<std::uint8_t>(i - 1, j)) || (i + 1 < h && !changed.at<std::uint8_t>(i + 1, j)) ||
+                        !changed.at<std::uint8_t>(i, j > 0 ? j - 1 : w - 1) || !changed.at<std::uint8_t>(i, j + 1 < w ? j + 1 : 0);
+      if (!edge) continue;
+      ++outline[k];
+      edge_cur[k] += cur_edge.at<float>(i, j);
+      edge_bg[k] += bg_edge.at<float>(i, j);
+    }
+  }
+  for (std::size_t k = 1; k < kept.size(); ++k)
+    if (kept[k] < config_.min_area_px || outline[k] < 8 || edge_bg[k] > config_.ghost_edge_ratio * edge_cur[k]) kept[k] = 0;
+  cv::Mat parts = cv::Mat::zeros(mask.size(), CV_8UC1);
+  for (int i = 0; i < mask.rows; ++i) {
+    const int* l = labels.ptr<int>(i);
+    const auto* r = remainder.ptr<std::uint8_t>(i);
+    auto* m = mask.ptr<std::uint8_t>(i);
+    auto* g = ghosts.ptr<std::uint8_t>(i);
+    auto* p = parts.ptr<std::uint8_t>(i);
+    for (int j = 0; j < mask.cols; ++j) {
+      const auto k = static_cast<std::size_t>(l[j]);
+      if (!k || !kept[k]) continue;
+      g[j] = 0;
+      if (r[j]) m[j] = 255;
+      else p[j] = 255;
+    }
+  }
+  return parts;
 }
 
 cv::Mat MotionSegmenter::remove_fused_ghosts(const cv::Mat& cur, double sigma, const cv::Mat& cur_edge,

@@ -303,6 +303,49 @@ TEST(Segmentation, BodyStripedAlongItsMotionIsNotLearntAsAGhost) {
   EXPECT_EQ(found, checked) << "the body (at least half of it), where it is, in every frame from t = 12";
 }
 
+TEST(Segmentation, MoverFusedToALargerGhostOfItselfIsFound) {
+  // A dark body at rest in the first two frames (stored before any decision, so the background
+  // holds it) walks from a bright stretch of wall onto a grey one. Its region is the body fused
+  // with the place it left, whose outline in the background (dark on bright) outweighs the body's
+  // in frame t (dark on grey), so the whole region fails the outline test — as hil.eval case 2's
+  // far person A in frames 3-8, fused to the copy the first frames stored. The region changed
+  // since t-1, so it is split like a fused ghost and the body, which has its own stretch of the
+  // outline in frame t, is kept: found in frames 4-9 (without the rescue in 3 of the 6).
+  World w;
+  constexpr int kWidthPx = 15, kStepPx = 3, kBrightEndCol = 78;
+  const cv::Mat base = w.frame(Eigen::Matrix3d::Identity(), {});
+  const auto frame = [&](int left_px) {
+    cv::Mat f(base.size(), CV_8UC3);
+    for (int i = 0; i < f.rows; ++i)
+      for (int j = 0; j < f.cols; ++j) {
+        const bool body = j >= left_px && j < left_px + kWidthPx && i >= 30 && i < 70;
+        const cv::Vec3b tx = base.at<cv::Vec3b>(i, j);  // a faint texture on the wall: the dominant-motion fit needs some
+        const cv::Vec3b ob = w.obj.at<cv::Vec3b>(i - 30 + 10, j - left_px + 10);  // the body's texture moves with it
+        for (int c = 0; c < 3; ++c) {
+          const double v = body ? 30.0 + ob[c] / 4.0 : (j < kBrightEndCol ? 235.0 : 120.0) + (tx[c] - 128) / 8.0;
+          f.at<cv::Vec3b>(i, j)[c] = cv::saturate_cast<std::uint8_t>(v);
+        }
+      }
+    return f;
+  };
+  MotionSegmenter seg(w.spec, w.valid, SegmentationConfig{});
+  int found = 0, checked = 0;
+  for (int t = 0; t < 10; ++t) {
+    const int left_px = 60 + kStepPx * std::max(0, t - 1);
+    const auto regions = seg.process(frame(left_px), Eigen::Matrix3d::Identity(), true);
+    if (t < 4) continue;  // frame 3: the place it left between frames 2 and 3 is a region of its own
+    ++checked;
+    const double centre_deg = w.spec.col_to_azimuth(left_px + 0.5 * (kWidthPx - 1)) / kDeg;
+    for (const auto& r : regions) {
+      EXPECT_LT(std::fabs(r.azimuth_rad / kDeg - centre_deg), 3.0) << "t = " << t << ": nothing where the body was";
+      // 2°: the region also holds the strip the body left since t−1 (3 px), which no temporal cue
+      // tells from the body.
+      if (std::fabs(r.azimuth_rad / kDeg - centre_deg) < 2.0 && r.area_px >= 0.5 * kWidthPx * 40) ++found;
+    }
+  }
+  EXPECT_EQ(found, checked) << "the body (at least half of it, centred within 2 deg) in frames 4-9";
+}
+
 TEST(Segmentation, SlowMoverIsNotPulledBackByItsOwnStoredCopy) {
   // A disk (r 6°) moving 1°/frame from the first frame overlaps its earlier positions, which the
   // first frames' labels and partial regions leave in the stack as still: without relabelling the

@@ -121,6 +121,8 @@ class MotionSegmenter {
   cv::Mat remove_fused_ghosts(const cv::Mat& cur, double sigma, const cv::Mat& cur_edge, const cv::Mat& bg_edge,
                               cv::Mat& mask) const;
   cv::Mat remove_static_regions(const cv::Mat& cur, double sigma, cv::Mat& mask) const;
+  cv::Mat rescue_movers_from_ghosts(const cv::Mat& cur, double sigma, const cv::Mat& cur_edge, const cv::Mat& bg_edge,
+                                    cv::Mat& ghosts, cv::Mat& mask) const;
   void suppress_misregistration(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
   void suppress_local_illumination(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
   cv::Mat remove_ghosts(const cv::Mat& cur_edge, const cv::Mat& bg_edge, cv::Mat& mask) const;
