@@ -46,6 +46,7 @@ segmentation:                        # perception.md: ego-motion prediction + ro
   illumination_fit_sigma: 2.0        # [0.5, 10] window rms residual (robust σ units) up to which light explains a change
   illumination_region_share: 0.6     # [0.05, 1] a flagged region light explains this share of is dropped whole
   static_change_share: 0.05          # [0, 0.5] a region with fewer of its pixels changed since t−1 is static (0: off)
+  stopped_mover_change_share: 0.02   # [0, 0.5] the same for a region half in t−1's output (a mover then): a turning point changes 4–5 %
   held_background_frames: 24         # [0, 255] frames; too few still samples: a pixel's last still value up to this old is its background (0: off)
 
 matching:                            # 1-omni ↔ 3-omni region matching

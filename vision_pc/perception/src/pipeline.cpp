@@ -62,6 +62,7 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
   s.illumination_fit_sigma = seg.number("illumination_fit_sigma", 0.5, 10.0, s.illumination_fit_sigma);
   s.illumination_region_share = seg.number("illumination_region_share", 0.05, 1.0, s.illumination_region_share);
   s.static_change_share = seg.number("static_change_share", 0.0, 0.5, s.static_change_share);
+  s.stopped_mover_change_share = seg.number("stopped_mover_change_share", 0.0, 0.5, s.stopped_mover_change_share);
   s.held_background_frames = static_cast<int>(seg.integer("held_background_frames", 0, 255, s.held_background_frames));
   s.bootstrap = seg.boolean("bootstrap", s.bootstrap);
 

@@ -221,6 +221,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     return regions;
   }
 
+  cv::Mat output_at_last = mask_;  // frame t−1's output (its movers), carried into frame t below
   // 1. Ego-motion prediction t−1 → t: d_prev = R_BR(prev)ᵀ · R_BR(cur) · d_cur for a static direction.
   cv::Mat ex, ey;
   const bool predict = known_pose && last_known_;
@@ -352,6 +353,9 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     held_ = carried;
     cv::remap(held_age_, carried_age, near_xy, cv::noArray(), cv::INTER_NEAREST, cv::BORDER_WRAP);
     held_age_ = carried_age;
+    cv::Mat carried_output;
+    cv::remap(output_at_last, carried_output, near_xy, cv::noArray(), cv::INTER_NEAREST, cv::BORDER_WRAP);
+    output_at_last = carried_output;
   } else if (!same_light) {
     held_ = held_ * g1 + off;
   }
@@ -525,7 +529,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   // stopped is learnt by the median's fallback in ≈ N/2 frames, silently.
   cv::Mat stopped;
   if (config_.static_change_share > 0 && !stack_.empty() && cv::countNonZero(mask_) > 0)
-    stopped = remove_static_regions(seen_gray, noise_sigma, mask_);
+    stopped = remove_static_regions(seen_gray, noise_sigma, mask_, output_at_last);
   if (stats) stats->residual_ms += elapsed_ms(t0);
 
   t0 = std::chrono::steady_clock::now();
@@ -865,28 +869,36 @@ cv::Mat MotionSegmenter::remove_fused_ghosts(const cv::Mat& cur, double sigma, c
   return out;
 }
 
-cv::Mat MotionSegmenter::remove_static_regions(const cv::Mat& cur, double sigma, cv::Mat& mask) const {
+cv::Mat MotionSegmenter::remove_static_regions(const cv::Mat& cur, double sigma, cv::Mat& mask,
+                                               const cv::Mat& movers_at_last) const {
   // A region that differs from the background but not from frame t−1 (registered: stack_[0]) is
   // not moving now: an object that stopped (the background takes ≈ N/2 frames to learn it), or the
   // place an object left, already seen as it is now at t−1. Returns those regions' pixels.
   // Its pixels that changed since t−1 (same normalised test as against the background) are fewer
   // than static_change_share; a mover changes along its leading and trailing edges at least.
+  // A region at least half in t−1's output (`movers_at_last`, may be empty) was a mover: it is
+  // static only below stopped_mover_change_share. At a turning point a mover moves less than the
+  // misregistration tolerance lets the change test see (≈ 2 px at an edge): 4–5 % of its pixels
+  // changed (hil.eval case 2's far person B and near person, 0.2–0.4° since t−1), while an object
+  // that stopped changes in none but noise.
   const cv::Mat& prev = stack_.front().gray;
   const auto sigma2 = static_cast<float>(sigma * sigma);
   const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
   const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
   cv::Mat labels;
   const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
-  std::vector<int> total(static_cast<std::size_t>(n), 0), changed(total.size(), 0);
+  std::vector<int> total(static_cast<std::size_t>(n), 0), changed(total.size(), 0), was_moving(total.size(), 0);
   for (int i = 0; i < mask.rows; ++i) {
     const int* l = labels.ptr<int>(i);
     const float* c = cur.ptr<float>(i);
     const float* p = prev.ptr<float>(i);
     const float* g2 = gradient_noise_.ptr<float>(i);
+    const std::uint8_t* mv = movers_at_last.empty() ? nullptr : movers_at_last.ptr<std::uint8_t>(i);
     for (int j = 0; j < mask.cols; ++j) {
       if (!l[j]) continue;
       const auto k = static_cast<std::size_t>(l[j]);
       ++total[k];
+      if (mv && mv[j]) ++was_moving[k];
       const float d = c[j] - p[j];
       // Unseen at t−1 (NaN) counts as changed: nothing says the region was there.
       changed[k] += !(d * d <= thr2 * (sigma2 + delta2 * g2[j]));
@@ -899,7 +911,8 @@ cv::Mat MotionSegmenter::remove_static_regions(const cv::Mat& cur, double sigma,
     auto* o = out.ptr<std::uint8_t>(i);
     for (int j = 0; j < mask.cols; ++j) {
       const auto k = static_cast<std::size_t>(l[j]);
-      if (k && changed[k] < config_.static_change_share * total[k]) {
+      const double share = 2 * was_moving[k] >= total[k] ? config_.stopped_mover_change_share : config_.static_change_share;
+      if (k && changed[k] < share * total[k]) {
         m[j] = 0;
         o[j] = 255;
       }

@@ -346,6 +346,34 @@ TEST(Segmentation, MoverFusedToALargerGhostOfItselfIsFound) {
   EXPECT_EQ(found, checked) << "the body (at least half of it, centred within 2 deg) in frames 4-9";
 }
 
+TEST(Segmentation, MoverTurningBySubPixelStepsStaysAMoverButOneThatStopsDoesNot) {
+  // An untextured disk (r 8°) walks at 3°/frame and slows to 1° at its turning point: only its
+  // outline changes since t−1, and less than the misregistration tolerance lets the change test
+  // see, so under 5 % of it changed (hil.eval case 2's far person B in frame 10, the near person in
+  // frame 19: 4.3–4.7 %). It was a mover at t−1, so it is static only below
+  // stopped_mover_change_share (2 %). The same disk stopping dead changes in no pixel: static at once.
+  World w;
+  w.obj = cv::Mat(64, 64, CV_8UC3, cv::Scalar(70, 60, 50));
+  const auto turn_found = [&](const SegmentationConfig& c, double last_step_deg) {
+    MotionSegmenter seg(w.spec, w.valid, c);
+    std::vector<Region> regions;
+    double az_deg = 0.0;
+    for (int t = 0; t <= 10; ++t) {
+      az_deg += t == 0 ? 0.0 : (t < 10 ? 3.0 : last_step_deg);
+      regions = seg.process(w.frame(Eigen::Matrix3d::Identity(), {{az_deg * kDeg, 5 * kDeg, 8 * kDeg}}),
+                            Eigen::Matrix3d::Identity(), true);
+    }
+    for (const auto& r : regions)
+      if (std::fabs(r.azimuth_rad / kDeg - az_deg) < 1.5) return true;
+    return false;
+  };
+  SegmentationConfig without;
+  without.stopped_mover_change_share = without.static_change_share;
+  EXPECT_TRUE(turn_found(SegmentationConfig{}, 1.0)) << "the disk at its turning point";
+  EXPECT_FALSE(turn_found(without, 1.0)) << "the synthetic turn no longer tells the rule apart";
+  EXPECT_FALSE(turn_found(SegmentationConfig{}, 0.0)) << "a disk that stopped is static";
+}
+
 TEST(Segmentation, SlowMoverIsNotPulledBackByItsOwnStoredCopy) {
   // A disk (r 6°) moving 1°/frame from the first frame overlaps its earlier positions, which the
   // first frames' labels and partial regions leave in the stack as still: without relabelling the

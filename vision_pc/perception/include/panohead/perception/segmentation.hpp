@@ -57,6 +57,7 @@ struct SegmentationConfig {
   double illumination_fit_sigma = 2.0; // window rms residual (robust σ units) up to which light explains a change
   double illumination_region_share = 0.6;  // a region light explains this much of is dropped whole
   double static_change_share = 0.05;  // a region with fewer pixels changed since t−1 is static: absorbed (0 disables)
+  double stopped_mover_change_share = 0.02;  // the same for a region half in t−1's output (a mover there): static below this
   bool bootstrap = true;              // decide from the third frame on, labelling the first two by three-frame differencing
   int held_background_frames = 24;    // fewer than min_history still samples: the last still value up to this old, frames (0 disables)
 };
@@ -120,7 +121,8 @@ class MotionSegmenter {
   void suppress_illumination(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const;
   cv::Mat remove_fused_ghosts(const cv::Mat& cur, double sigma, const cv::Mat& cur_edge, const cv::Mat& bg_edge,
                               cv::Mat& mask) const;
-  cv::Mat remove_static_regions(const cv::Mat& cur, double sigma, cv::Mat& mask) const;
+  cv::Mat remove_static_regions(const cv::Mat& cur, double sigma, cv::Mat& mask,
+                                const cv::Mat& movers_at_last = cv::Mat()) const;
   cv::Mat rescue_movers_from_ghosts(const cv::Mat& cur, double sigma, const cv::Mat& cur_edge, const cv::Mat& bg_edge,
                                     cv::Mat& ghosts, cv::Mat& mask) const;
   void suppress_misregistration(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
