@@ -216,6 +216,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     return regions;
   }
 
+  cv::Mat output_at_last = mask_;  // frame t−1's output (its movers), carried into frame t below
   // 1. Ego-motion prediction t−1 → t: d_prev = R_BR(prev)ᵀ · R_BR(cur) · d_cur for a static direction.
   cv::Mat ex, ey;
   const bool predict = known_pose && last_known_;
@@ -342,7 +343,13 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
       for (int j = 0; j < moved.cols; ++j) dst[j] = g1 * src[j] + off;
     }
   }
-  if (still && !same_light) held_ = held_ * g1 + off;
+  if (!still) {  // t−1's output moves with the stack too (a region half in it was a mover then)
+    cv::Mat carried_output;
+    cv::remap(output_at_last, carried_output, near_xy, cv::noArray(), cv::INTER_NEAREST, cv::BORDER_WRAP);
+    output_at_last = carried_output;
+  } else if (!same_light) {
+    held_ = held_ * g1 + off;
+  }
 
   // Bootstrap at the third frame: the two stored frames were taken before any decision, so their
   // moving masks are empty and a mover seen in them would enter the first medians (a ghost that
@@ -508,12 +515,26 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     }
     fused_ghosts = remove_fused_ghosts(seen_gray, noise_sigma, cur_edge, bg_edge, mask_);
   }
+  // A mover fused to a ghost larger than itself (its own copy, which the first frames stored as
+  // still, a few pixels behind) makes the whole region fail the outline test: split such a region
+  // like a fused ghost and keep what has its outline in frame t (stored like fused ghosts: the
+  // parts split off are not absorbed). Not at the bootstrap frame: its background has holes where
+  // both stored frames were moving, whose borders are strong outlines in it (unseen = 0).
+  if (config_.ghost_edge_ratio > 0 && config_.static_change_share > 0 && !bootstrap && !ghosts.empty() &&
+      !stack_.empty() && cv::countNonZero(ghosts) > 0) {
+    cv::Mat parts = rescue_movers_from_ghosts(seen_gray, noise_sigma, cur_edge, bg_edge, ghosts, mask_);
+    if (!parts.empty()) {
+      if (fused_ghosts.empty()) fused_ghosts = parts;
+      else cv::bitwise_or(fused_ghosts, parts, fused_ghosts);
+    }
+  }
+  if (!ghosts.empty()) cv::dilate(ghosts, ghosts, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
   // Static regions leave the output but stay out of the background (they are stored as moving):
   // a mover that only paused (an oscillation's turning point) must not be learnt, and one that
   // stopped is learnt by the median's fallback in ≈ N/2 frames, silently.
   cv::Mat stopped;
   if (config_.static_change_share > 0 && !stack_.empty() && cv::countNonZero(mask_) > 0)
-    stopped = remove_static_regions(seen_gray, noise_sigma, mask_);
+    stopped = remove_static_regions(seen_gray, noise_sigma, mask_, output_at_last);
   if (stats) stats->residual_ms += elapsed_ms(t0);
 
   t0 = std::chrono::steady_clock::now();
@@ -698,8 +719,97 @@ cv::Mat MotionSegmenter::remove_ghosts(const cv::Mat& cur_edge, const cv::Mat& b
         o[j] = 255;
       }
   }
-  cv::dilate(out, out, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
   return out;
+}
+
+cv::Mat MotionSegmenter::rescue_movers_from_ghosts(const cv::Mat& cur, double sigma, const cv::Mat& cur_edge,
+                                                   const cv::Mat& bg_edge, cv::Mat& ghosts, cv::Mat& mask) const {
+  // A ghost region that changed since t−1 (by the static test's rule) holds more than the place an
+  // object left: the place is unchanged once the object is gone. Split it as a fused ghost (its
+  // unchanged parts whose stretch of the outline is stronger in the background) and test what is
+  // left as a region again: a remainder with its outline in frame t is a mover fused to a ghost
+  // larger than itself — e.g. a body striped along its motion whose own copy the first frames
+  // stored as still (its unchanged interior is not labelled by the bootstrap's differencing).
+  // Such a region's remainder returns to `mask` and leaves `ghosts`; returns the parts split off.
+  cv::Mat changed = ghosts.clone();
+  remove_static_regions(cur, sigma, changed);
+  if (cv::countNonZero(changed) == 0) return {};
+  cv::Mat remainder = changed.clone();
+  const cv::Mat split = remove_fused_ghosts(cur, sigma, cur_edge, bg_edge, remainder);
+  if (cv::countNonZero(split) == 0) return {};  // nothing split off: the region is the ghost it was judged
+  cv::Mat labels;
+  const int n = cv::connectedComponents(changed, labels, 8, CV_32S);
+  // A mover's interior that its motion leaves unchanged lies, in its row, between its changed
+  // trailing and leading edges; the place an object left lies outside them. Split-off pixels
+  // between the first and last changed pixel of their region's row go back to the remainder.
+  // (Labels do not wrap at the seam: a span never crosses it.)
+  {
+    const cv::Mat& prev = stack_.front().gray;
+    const auto sigma2 = static_cast<float>(sigma * sigma);
+    const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
+    const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
+    std::vector<int> first(static_cast<std::size_t>(n)), last(static_cast<std::size_t>(n));
+    for (int i = 0; i < mask.rows; ++i) {
+      std::fill(first.begin(), first.end(), mask.cols);
+      std::fill(last.begin(), last.end(), -1);
+      const int* l = labels.ptr<int>(i);
+      const float* c = cur.ptr<float>(i);
+      const float* p = prev.ptr<float>(i);
+      const float* g2 = gradient_noise_.ptr<float>(i);
+      for (int j = 0; j < mask.cols; ++j) {
+        if (!l[j]) continue;
+        const float d = c[j] - p[j];
+        if (d * d <= thr2 * (sigma2 + delta2 * g2[j])) continue;  // unchanged (NaN: changed)
+        const auto k = static_cast<std::size_t>(l[j]);
+        first[k] = std::min(first[k], j);
+        last[k] = std::max(last[k], j);
+      }
+      const auto* sp = split.ptr<std::uint8_t>(i);
+      auto* r = remainder.ptr<std::uint8_t>(i);
+      for (int j = 0; j < mask.cols; ++j) {
+        const auto k = static_cast<std::size_t>(l[j]);
+        if (k && sp[j] && j > first[k] && j < last[k]) r[j] = 255;
+      }
+    }
+  }
+  // The remainder is judged as the split parts are, by its own stretch of the region's outline
+  // (where it faces the parts split off, frame t and the background both hold the mover's copy).
+  const int w = mask.cols, h = mask.rows;
+  std::vector<int> kept(static_cast<std::size_t>(n), 0), outline(kept.size(), 0);
+  std::vector<double> edge_cur(kept.size(), 0.0), edge_bg(kept.size(), 0.0);
+  for (int i = 0; i < h; ++i) {
+    const int* l = labels.ptr<int>(i);
+    const auto* r = remainder.ptr<std::uint8_t>(i);
+    for (int j = 0; j < w; ++j) {
+      if (!r[j]) continue;
+      const auto k = static_cast<std::size_t>(l[j]);
+      ++kept[k];
+      const bool edge = (i > 0 && !changed.at<std::uint8_t>(i - 1, j)) || (i + 1 < h && !changed.at<std::uint8_t>(i + 1, j)) ||
+                        !changed.at<std::uint8_t>(i, j > 0 ? j - 1 : w - 1) || !changed.at<std::uint8_t>(i, j + 1 < w ? j + 1 : 0);
+      if (!edge) continue;
+      ++outline[k];
+      edge_cur[k] += cur_edge.at<float>(i, j);
+      edge_bg[k] += bg_edge.at<float>(i, j);
+    }
+  }
+  for (std::size_t k = 1; k < kept.size(); ++k)
+    if (kept[k] < config_.min_area_px || outline[k] < 8 || edge_bg[k] > config_.ghost_edge_ratio * edge_cur[k]) kept[k] = 0;
+  cv::Mat parts = cv::Mat::zeros(mask.size(), CV_8UC1);
+  for (int i = 0; i < mask.rows; ++i) {
+    const int* l = labels.ptr<int>(i);
+    const auto* r = remainder.ptr<std::uint8_t>(i);
+    auto* m = mask.ptr<std::uint8_t>(i);
+    auto* g = ghosts.ptr<std::uint8_t>(i);
+    auto* p = parts.ptr<std::uint8_t>(i);
+    for (int j = 0; j < mask.cols; ++j) {
+      const auto k = static_cast<std::size_t>(l[j]);
+      if (!k || !kept[k]) continue;
+      g[j] = 0;
+      if (r[j]) m[j] = 255;
+      else p[j] = 255;
+    }
+  }
+  return parts;
 }
 
 cv::Mat MotionSegmenter::remove_fused_ghosts(const cv::Mat& cur, double sigma, const cv::Mat& cur_edge,
@@ -768,28 +878,36 @@ cv::Mat MotionSegmenter::remove_fused_ghosts(const cv::Mat& cur, double sigma, c
   return out;
 }
 
-cv::Mat MotionSegmenter::remove_static_regions(const cv::Mat& cur, double sigma, cv::Mat& mask) const {
+cv::Mat MotionSegmenter::remove_static_regions(const cv::Mat& cur, double sigma, cv::Mat& mask,
+                                               const cv::Mat& movers_at_last) const {
   // A region that differs from the background but not from frame t−1 (registered: stack_[0]) is
   // not moving now: an object that stopped (the background takes ≈ N/2 frames to learn it), or the
   // place an object left, already seen as it is now at t−1. Returns those regions' pixels.
   // Its pixels that changed since t−1 (same normalised test as against the background) are fewer
   // than static_change_share; a mover changes along its leading and trailing edges at least.
+  // A region at least half in t−1's output (`movers_at_last`, may be empty) was a mover: it is
+  // static only below stopped_mover_change_share. At a turning point a mover moves less than the
+  // misregistration tolerance lets the change test see (≈ 2 px at an edge): 4–5 % of its pixels
+  // changed (hil.eval case 2's far person B and near person, 0.2–0.4° since t−1), while an object
+  // that stopped changes in none but noise.
   const cv::Mat& prev = stack_.front().gray;
   const auto sigma2 = static_cast<float>(sigma * sigma);
   const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
   const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
   cv::Mat labels;
   const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
-  std::vector<int> total(static_cast<std::size_t>(n), 0), changed(total.size(), 0);
+  std::vector<int> total(static_cast<std::size_t>(n), 0), changed(total.size(), 0), was_moving(total.size(), 0);
   for (int i = 0; i < mask.rows; ++i) {
     const int* l = labels.ptr<int>(i);
     const float* c = cur.ptr<float>(i);
     const float* p = prev.ptr<float>(i);
     const float* g2 = gradient_noise_.ptr<float>(i);
+    const std::uint8_t* mv = movers_at_last.empty() ? nullptr : movers_at_last.ptr<std::uint8_t>(i);
     for (int j = 0; j < mask.cols; ++j) {
       if (!l[j]) continue;
       const auto k = static_cast<std::size_t>(l[j]);
       ++total[k];
+      if (mv && mv[j]) ++was_moving[k];
       const float d = c[j] - p[j];
       // Unseen at t−1 (NaN) counts as changed: nothing says the region was there.
       changed[k] += !(d * d <= thr2 * (sigma2 + delta2 * g2[j]));
@@ -802,7 +920,8 @@ cv::Mat MotionSegmenter::remove_static_regions(const cv::Mat& cur, double sigma,
     auto* o = out.ptr<std::uint8_t>(i);
     for (int j = 0; j < mask.cols; ++j) {
       const auto k = static_cast<std::size_t>(l[j]);
-      if (k && changed[k] < config_.static_change_share * total[k]) {
+      const double share = 2 * was_moving[k] >= total[k] ? config_.stopped_mover_change_share : config_.static_change_share;
+      if (k && changed[k] < share * total[k]) {
         m[j] = 0;
         o[j] = 255;
       }
