@@ -1,9 +1,10 @@
-"""python -m hil.eval SPOOL_DIR [SPOOL_DIR ...] [--vision-pc BIN] [--calib FILE] [--work DIR] [--json FILE]
+"""python -m hil.eval SPOOL_DIR [SPOOL_DIR ...] [--vision-pc BIN] [--calib FILE] [--config FILE] [--work DIR] [--json FILE]
 
 Runs `vision_pc detect` on every rendered scenario (spool directories of `python -m hil.render`), once
 with our ego-motion segmentation and once with the MOG2 baseline, scores both against the ground
 truth (hil/eval/metrics.py) and prints the table of issue #8 item 6. --render SCENARIO.yaml renders
-a scenario first (slow: minutes per scenario at 2560x1920)."""
+a scenario first (slow: minutes per scenario at 2560x1920). --config passes a vision_pc.yaml to
+detect (ablations without rebuilding); --only runs one segmenter; --dump writes per-frame verdicts."""
 from __future__ import annotations
 
 import argparse
