@@ -36,6 +36,38 @@ int find_root(std::vector<int>& parent, int x) {
   return x;
 }
 
+// Per label of `labels` (n labels) over the pixels where `select` is set (empty: every labelled
+// pixel): area, and on the outline of `region` (a 4-neighbour outside it; columns wrap) the pixel
+// count and the summed gradient magnitude of frame t and of the background — the ghost tests' cue.
+struct OutlineSums {
+  std::vector<int> area, outline;
+  std::vector<double> edge_cur, edge_bg;
+};
+
+OutlineSums outline_sums(const cv::Mat& labels, int n, const cv::Mat& select, const cv::Mat& region,
+                         const cv::Mat& cur_edge, const cv::Mat& bg_edge) {
+  const auto size = static_cast<std::size_t>(n);
+  OutlineSums s{std::vector<int>(size, 0), std::vector<int>(size, 0), std::vector<double>(size, 0.0),
+                std::vector<double>(size, 0.0)};
+  const int w = labels.cols, h = labels.rows;
+  for (int i = 0; i < h; ++i) {
+    const int* l = labels.ptr<int>(i);
+    const auto* sel = select.empty() ? nullptr : select.ptr<std::uint8_t>(i);
+    for (int j = 0; j < w; ++j) {
+      if (!l[j] || (sel && !sel[j])) continue;
+      const auto k = static_cast<std::size_t>(l[j]);
+      ++s.area[k];
+      const bool edge = (i > 0 && !region.at<std::uint8_t>(i - 1, j)) || (i + 1 < h && !region.at<std::uint8_t>(i + 1, j)) ||
+                        !region.at<std::uint8_t>(i, j > 0 ? j - 1 : w - 1) || !region.at<std::uint8_t>(i, j + 1 < w ? j + 1 : 0);
+      if (!edge) continue;
+      ++s.outline[k];
+      s.edge_cur[k] += cur_edge.at<float>(i, j);
+      s.edge_bg[k] += bg_edge.at<float>(i, j);
+    }
+  }
+  return s;
+}
+
 struct Accum {
   double n = 0, sum_cos = 0, sum_sin = 0, sum_row = 0, solid = 0, score = 0;
   cv::Vec3d sum_bgr{}, sum_bgr2{};
@@ -774,26 +806,11 @@ cv::Mat MotionSegmenter::rescue_movers_from_ghosts(const cv::Mat& cur, double si
   }
   // The remainder is judged as the split parts are, by its own stretch of the region's outline
   // (where it faces the parts split off, frame t and the background both hold the mover's copy).
-  const int w = mask.cols, h = mask.rows;
-  std::vector<int> kept(static_cast<std::size_t>(n), 0), outline(kept.size(), 0);
-  std::vector<double> edge_cur(kept.size(), 0.0), edge_bg(kept.size(), 0.0);
-  for (int i = 0; i < h; ++i) {
-    const int* l = labels.ptr<int>(i);
-    const auto* r = remainder.ptr<std::uint8_t>(i);
-    for (int j = 0; j < w; ++j) {
-      if (!r[j]) continue;
-      const auto k = static_cast<std::size_t>(l[j]);
-      ++kept[k];
-      const bool edge = (i > 0 && !changed.at<std::uint8_t>(i - 1, j)) || (i + 1 < h && !changed.at<std::uint8_t>(i + 1, j)) ||
-                        !changed.at<std::uint8_t>(i, j > 0 ? j - 1 : w - 1) || !changed.at<std::uint8_t>(i, j + 1 < w ? j + 1 : 0);
-      if (!edge) continue;
-      ++outline[k];
-      edge_cur[k] += cur_edge.at<float>(i, j);
-      edge_bg[k] += bg_edge.at<float>(i, j);
-    }
-  }
+  const OutlineSums sums = outline_sums(labels, n, remainder, changed, cur_edge, bg_edge);
+  std::vector<int> kept = sums.area;
   for (std::size_t k = 1; k < kept.size(); ++k)
-    if (kept[k] < config_.min_area_px || outline[k] < 8 || edge_bg[k] > config_.ghost_edge_ratio * edge_cur[k]) kept[k] = 0;
+    if (kept[k] < config_.min_area_px || sums.outline[k] < 8 || sums.edge_bg[k] > config_.ghost_edge_ratio * sums.edge_cur[k])
+      kept[k] = 0;
   cv::Mat parts = cv::Mat::zeros(mask.size(), CV_8UC1);
   for (int i = 0; i < mask.rows; ++i) {
     const int* l = labels.ptr<int>(i);
@@ -839,29 +856,14 @@ cv::Mat MotionSegmenter::remove_fused_ghosts(const cv::Mat& cur, double sigma, c
   }
   cv::Mat labels;
   const int n = cv::connectedComponents(unchanged, labels, 8, CV_32S);
-  std::vector<double> edge_cur(static_cast<std::size_t>(n), 0.0), edge_bg(edge_cur.size(), 0.0);
-  std::vector<int> area(edge_cur.size(), 0), outline(edge_cur.size(), 0);
+  const OutlineSums sums = outline_sums(labels, n, cv::Mat(), mask, cur_edge, bg_edge);
   const int w = mask.cols, h = mask.rows;
-  for (int i = 0; i < h; ++i) {
-    const int* l = labels.ptr<int>(i);
-    for (int j = 0; j < w; ++j) {
-      if (!l[j]) continue;
-      const auto k = static_cast<std::size_t>(l[j]);
-      ++area[k];
-      // On the region's outline: a 4-neighbour outside the mask (columns wrap).
-      const bool edge = (i > 0 && !mask.at<std::uint8_t>(i - 1, j)) || (i + 1 < h && !mask.at<std::uint8_t>(i + 1, j)) ||
-                        !mask.at<std::uint8_t>(i, j > 0 ? j - 1 : w - 1) || !mask.at<std::uint8_t>(i, j + 1 < w ? j + 1 : 0);
-      if (!edge) continue;
-      ++outline[k];
-      edge_cur[k] += cur_edge.at<float>(i, j);
-      edge_bg[k] += bg_edge.at<float>(i, j);
-    }
-  }
   cv::Mat out = cv::Mat::zeros(mask.size(), CV_8UC1);
-  std::vector<char> ghost(edge_cur.size(), 0);
+  std::vector<char> ghost(sums.area.size(), 0);
   bool any = false;
   for (std::size_t k = 1; k < ghost.size(); ++k) {
-    ghost[k] = area[k] >= config_.min_area_px && outline[k] >= 8 && edge_bg[k] > config_.ghost_edge_ratio * edge_cur[k];
+    ghost[k] = sums.area[k] >= config_.min_area_px && sums.outline[k] >= 8 &&
+               sums.edge_bg[k] > config_.ghost_edge_ratio * sums.edge_cur[k];
     any = any || ghost[k];
   }
   if (!any) return out;
