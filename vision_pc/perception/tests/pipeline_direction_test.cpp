@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <initializer_list>
 #include <numbers>
 #include <string>
 
@@ -35,6 +36,19 @@ pp::Region draw(const pp::PanoramaSpec& spec, const Eigen::Vector3d& view, doubl
   const auto regions = pp::extract_regions(mask, cv::Mat(), cv::Mat::zeros(mask.size(), CV_8UC3), spec, 5);
   EXPECT_EQ(regions.size(), 1u);
   return regions.empty() ? pp::Region{} : regions[0];
+}
+
+// Each of `bad` as `section: {key: value}` is refused with an error naming section.key.
+void expect_refused_naming_key(const std::string& section, const std::string& key, std::initializer_list<std::string> bad) {
+  for (const std::string& value : bad) {
+    try {
+      const auto r = panohead::config::Reader::from_string(section + ": {" + key + ": " + value + "}\n");
+      pp::read_pipeline_config(r.root());
+      ADD_FAILURE() << section << "." << key << " = " << value << " accepted";
+    } catch (const panohead::config::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(section + "." + key), std::string::npos) << e.what();
+    }
+  }
 }
 
 pp::PipelineConfig extent_only() {
@@ -147,14 +161,7 @@ TEST(PipelineDirection, FloorHeightIsReadFromTheStereoSection) {
   EXPECT_EQ(read("stereo: {direction: extent_centre}\n").floor_z_m, pp::PipelineConfig{}.floor_z_m);
   EXPECT_DOUBLE_EQ(*read("stereo: {floor_z_m: -0.8}\n").floor_z_m, -0.8);
   EXPECT_FALSE(read("stereo: {floor_z_m: none}\n").floor_z_m);
-  for (const std::string bad : {"abc", "-1.2m", "0.5", "-11", ".nan"}) {
-    try {
-      read("stereo: {floor_z_m: " + bad + "}\n");
-      ADD_FAILURE() << bad << " accepted";
-    } catch (const pc::ConfigError& e) {
-      EXPECT_NE(std::string(e.what()).find("stereo.floor_z_m"), std::string::npos) << e.what();
-    }
-  }
+  expect_refused_naming_key("stereo", "floor_z_m", {"abc", "-1.2m", "0.5", "-11", ".nan"});
   // The default robot's configuration file and the built-in default (hil.eval's `vision_pc detect`
   // runs without --config) give the same floor.
   const auto file = pc::Reader::from_file(std::string(PANOHEAD_SOURCE_DIR) + "/config/vision_pc.yaml");
@@ -175,14 +182,7 @@ TEST(PipelineDirection, IlluminationEventRatioIsReadAndCheckedAndTheFileEqualsTh
   };
   EXPECT_DOUBLE_EQ(read("segmentation: {illumination_event_ratio: 0}\n").segmentation.illumination_event_ratio, 0.0);
   EXPECT_DOUBLE_EQ(read("segmentation: {illumination_event_ratio: 4.5}\n").segmentation.illumination_event_ratio, 4.5);
-  for (const std::string bad : {"1.2", "-1", "101", "x"}) {
-    try {
-      read("segmentation: {illumination_event_ratio: " + bad + "}\n");
-      ADD_FAILURE() << bad << " accepted";
-    } catch (const pc::ConfigError& e) {
-      EXPECT_NE(std::string(e.what()).find("segmentation.illumination_event_ratio"), std::string::npos) << e.what();
-    }
-  }
+  expect_refused_naming_key("segmentation", "illumination_event_ratio", {"1.2", "-1", "101", "x"});
   const auto file = pc::Reader::from_file(std::string(PANOHEAD_SOURCE_DIR) + "/config/vision_pc.yaml");
   EXPECT_EQ(pp::read_pipeline_config(file.root()).segmentation.illumination_event_ratio,
             pp::PipelineConfig{}.segmentation.illumination_event_ratio);
