@@ -534,6 +534,9 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     if (config_.illumination_window_px > 1) suppress_local_illumination(seen_gray, background, sigma, mask_);
   }
   cv::Mat ghosts, fused_ghosts, cur_edge, bg_edge;
+  // The ghost, split and static tests below take their regions (subsets of this mask) from it.
+  cv::Mat changed;
+  if (!stack_.empty() && cv::countNonZero(mask_) > 0) changed = changed_since_last(seen_gray, noise_sigma);
   if (config_.ghost_edge_ratio > 0 && cv::countNonZero(mask_) > 0) {
     clean_mask(mask_, config_.close_px, config_.open_px);
     cur_edge = edge_magnitude(seen_gray);
@@ -545,7 +548,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
       cur_edge = edge_magnitude(seen_gray);
       bg_edge = edge_magnitude(background);
     }
-    fused_ghosts = remove_fused_ghosts(seen_gray, noise_sigma, cur_edge, bg_edge, mask_);
+    fused_ghosts = remove_fused_ghosts(changed, cur_edge, bg_edge, mask_);
   }
   // A mover fused to a ghost larger than itself (its own copy, which the first frames stored as
   // still, a few pixels behind) makes the whole region fail the outline test: split such a region
@@ -554,7 +557,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   // both stored frames were moving, whose borders are strong outlines in it (unseen = 0).
   if (config_.ghost_edge_ratio > 0 && config_.static_change_share > 0 && !bootstrap && !ghosts.empty() &&
       !stack_.empty() && cv::countNonZero(ghosts) > 0) {
-    cv::Mat parts = rescue_movers_from_ghosts(seen_gray, noise_sigma, cur_edge, bg_edge, ghosts, mask_);
+    cv::Mat parts = rescue_movers_from_ghosts(changed, cur_edge, bg_edge, ghosts, mask_);
     if (!parts.empty()) {
       if (fused_ghosts.empty()) fused_ghosts = parts;
       else cv::bitwise_or(fused_ghosts, parts, fused_ghosts);
@@ -566,7 +569,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   // stopped is learnt by the median's fallback in ≈ N/2 frames, silently.
   cv::Mat stopped;
   if (config_.static_change_share > 0 && !stack_.empty() && cv::countNonZero(mask_) > 0)
-    stopped = remove_static_regions(seen_gray, noise_sigma, mask_, output_at_last);
+    stopped = remove_static_regions(changed, mask_, output_at_last);
   if (stats) stats->residual_ms += elapsed_ms(t0);
 
   t0 = std::chrono::steady_clock::now();
@@ -620,7 +623,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   // output and is stored as moving; a true one is absorbed the next frame, when it no longer changes.
   if (!ghosts.empty() && config_.static_change_share > 0 && cv::countNonZero(ghosts) > 0) {
     cv::Mat changed_ghosts = ghosts.clone();
-    ghosts = remove_static_regions(seen_gray, noise_sigma, changed_ghosts);
+    ghosts = remove_static_regions(changed, changed_ghosts);
     cv::bitwise_or(stored_mask, changed_ghosts, stored_mask);
   }
   if (!ghosts.empty() && cv::countNonZero(ghosts) > 0) {
@@ -754,7 +757,7 @@ cv::Mat MotionSegmenter::remove_ghosts(const cv::Mat& cur_edge, const cv::Mat& b
   return out;
 }
 
-cv::Mat MotionSegmenter::rescue_movers_from_ghosts(const cv::Mat& cur, double sigma, const cv::Mat& cur_edge,
+cv::Mat MotionSegmenter::rescue_movers_from_ghosts(const cv::Mat& changed, const cv::Mat& cur_edge,
                                                    const cv::Mat& bg_edge, cv::Mat& ghosts, cv::Mat& mask) const {
   // A ghost region that changed since t−1 (by the static test's rule) holds more than the place an
   // object left: the place is unchanged once the object is gone. Split it as a fused ghost (its
@@ -763,35 +766,27 @@ cv::Mat MotionSegmenter::rescue_movers_from_ghosts(const cv::Mat& cur, double si
   // larger than itself — e.g. a body striped along its motion whose own copy the first frames
   // stored as still (its unchanged interior is not labelled by the bootstrap's differencing).
   // Such a region's remainder returns to `mask` and leaves `ghosts`; returns the parts split off.
-  cv::Mat changed = ghosts.clone();
-  remove_static_regions(cur, sigma, changed);
-  if (cv::countNonZero(changed) == 0) return {};
-  cv::Mat remainder = changed.clone();
-  const cv::Mat split = remove_fused_ghosts(cur, sigma, cur_edge, bg_edge, remainder);
+  cv::Mat moved = ghosts.clone();  // the ghost regions that changed since t−1
+  remove_static_regions(changed, moved);
+  if (cv::countNonZero(moved) == 0) return {};
+  cv::Mat remainder = moved.clone();
+  const cv::Mat split = remove_fused_ghosts(changed, cur_edge, bg_edge, remainder);
   if (cv::countNonZero(split) == 0) return {};  // nothing split off: the region is the ghost it was judged
   cv::Mat labels;
-  const int n = cv::connectedComponents(changed, labels, 8, CV_32S);
+  const int n = cv::connectedComponents(moved, labels, 8, CV_32S);
   // A mover's interior that its motion leaves unchanged lies, in its row, between its changed
   // trailing and leading edges; the place an object left lies outside them. Split-off pixels
   // between the first and last changed pixel of their region's row go back to the remainder.
   // (Labels do not wrap at the seam: a span never crosses it.)
   {
-    const cv::Mat& prev = stack_.front().gray;
-    const auto sigma2 = static_cast<float>(sigma * sigma);
-    const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
-    const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
     std::vector<int> first(static_cast<std::size_t>(n)), last(static_cast<std::size_t>(n));
     for (int i = 0; i < mask.rows; ++i) {
       std::fill(first.begin(), first.end(), mask.cols);
       std::fill(last.begin(), last.end(), -1);
       const int* l = labels.ptr<int>(i);
-      const float* c = cur.ptr<float>(i);
-      const float* p = prev.ptr<float>(i);
-      const float* g2 = gradient_noise_.ptr<float>(i);
+      const auto* ch = changed.ptr<std::uint8_t>(i);
       for (int j = 0; j < mask.cols; ++j) {
-        if (!l[j]) continue;
-        const float d = c[j] - p[j];
-        if (d * d <= thr2 * (sigma2 + delta2 * g2[j])) continue;  // unchanged (NaN: changed)
+        if (!l[j] || !ch[j]) continue;
         const auto k = static_cast<std::size_t>(l[j]);
         first[k] = std::min(first[k], j);
         last[k] = std::max(last[k], j);
@@ -806,7 +801,7 @@ cv::Mat MotionSegmenter::rescue_movers_from_ghosts(const cv::Mat& cur, double si
   }
   // The remainder is judged as the split parts are, by its own stretch of the region's outline
   // (where it faces the parts split off, frame t and the background both hold the mover's copy).
-  const OutlineSums sums = outline_sums(labels, n, remainder, changed, cur_edge, bg_edge);
+  const OutlineSums sums = outline_sums(labels, n, remainder, moved, cur_edge, bg_edge);
   std::vector<int> kept = sums.area;
   for (std::size_t k = 1; k < kept.size(); ++k)
     if (kept[k] < config_.min_area_px || sums.outline[k] < 8 || sums.edge_bg[k] > config_.ghost_edge_ratio * sums.edge_cur[k])
@@ -829,7 +824,7 @@ cv::Mat MotionSegmenter::rescue_movers_from_ghosts(const cv::Mat& cur, double si
   return parts;
 }
 
-cv::Mat MotionSegmenter::remove_fused_ghosts(const cv::Mat& cur, double sigma, const cv::Mat& cur_edge,
+cv::Mat MotionSegmenter::remove_fused_ghosts(const cv::Mat& changed, const cv::Mat& cur_edge,
                                              const cv::Mat& bg_edge, cv::Mat& mask) const {
   // A ghost joined to the mover that left it (an object that starts moving; a mover the first
   // frames' background still holds) escapes the per-region outline test: the region's outline is
@@ -838,22 +833,8 @@ cv::Mat MotionSegmenter::remove_fused_ghosts(const cv::Mat& cur, double sigma, c
   // such part whose own stretch of the region's outline is stronger in the background than in
   // frame t is a ghost. (The unchanged interior of a slow mover is not: its outline — head, feet,
   // the flat sides of a uniform shirt — is in frame t.)
-  const cv::Mat& prev = stack_.front().gray;
-  const auto sigma2 = static_cast<float>(sigma * sigma);
-  const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
-  const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
-  cv::Mat unchanged = cv::Mat::zeros(mask.size(), CV_8UC1);
-  for (int i = 0; i < mask.rows; ++i) {
-    const auto* m = mask.ptr<std::uint8_t>(i);
-    const float* c = cur.ptr<float>(i);
-    const float* p = prev.ptr<float>(i);
-    const float* g2 = gradient_noise_.ptr<float>(i);
-    auto* u = unchanged.ptr<std::uint8_t>(i);
-    for (int j = 0; j < mask.cols; ++j) {
-      const float d = c[j] - p[j];
-      if (m[j] && d * d <= thr2 * (sigma2 + delta2 * g2[j])) u[j] = 255;
-    }
-  }
+  cv::Mat unchanged;
+  cv::bitwise_and(mask, ~changed, unchanged);
   cv::Mat labels;
   const int n = cv::connectedComponents(unchanged, labels, 8, CV_32S);
   const OutlineSums sums = outline_sums(labels, n, cv::Mat(), mask, cur_edge, bg_edge);
@@ -880,7 +861,29 @@ cv::Mat MotionSegmenter::remove_fused_ghosts(const cv::Mat& cur, double sigma, c
   return out;
 }
 
-cv::Mat MotionSegmenter::remove_static_regions(const cv::Mat& cur, double sigma, cv::Mat& mask,
+cv::Mat MotionSegmenter::changed_since_last(const cv::Mat& cur, double sigma) const {
+  // Frame t's pixels that changed since t−1 (registered: stack_[0]), by the background test's
+  // normalised rule |cur − prev| > threshold·√(σ² + (δ·|∇I|)²); unseen in either (NaN) counts as
+  // changed: nothing says the same thing was there. CV_8UC1, 255 = changed.
+  const cv::Mat& prev = stack_.front().gray;
+  const auto sigma2 = static_cast<float>(sigma * sigma);
+  const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
+  const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
+  cv::Mat changed(cur.size(), CV_8UC1);
+  for (int i = 0; i < cur.rows; ++i) {
+    const float* c = cur.ptr<float>(i);
+    const float* p = prev.ptr<float>(i);
+    const float* g2 = gradient_noise_.ptr<float>(i);
+    auto* ch = changed.ptr<std::uint8_t>(i);
+    for (int j = 0; j < cur.cols; ++j) {
+      const float d = c[j] - p[j];
+      ch[j] = d * d <= thr2 * (sigma2 + delta2 * g2[j]) ? 0 : 255;
+    }
+  }
+  return changed;
+}
+
+cv::Mat MotionSegmenter::remove_static_regions(const cv::Mat& changed, cv::Mat& mask,
                                                const cv::Mat& movers_at_last) const {
   // A region that differs from the background but not from frame t−1 (registered: stack_[0]) is
   // not moving now: an object that stopped (the background takes ≈ N/2 frames to learn it), or the
@@ -892,27 +895,19 @@ cv::Mat MotionSegmenter::remove_static_regions(const cv::Mat& cur, double sigma,
   // misregistration tolerance lets the change test see (≈ 2 px at an edge): 4–5 % of its pixels
   // changed (hil.eval case 2's far person B and near person, 0.2–0.4° since t−1), while an object
   // that stopped changes in none but noise.
-  const cv::Mat& prev = stack_.front().gray;
-  const auto sigma2 = static_cast<float>(sigma * sigma);
-  const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
-  const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
   cv::Mat labels;
   const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
-  std::vector<int> total(static_cast<std::size_t>(n), 0), changed(total.size(), 0), was_moving(total.size(), 0);
+  std::vector<int> total(static_cast<std::size_t>(n), 0), n_changed(total.size(), 0), was_moving(total.size(), 0);
   for (int i = 0; i < mask.rows; ++i) {
     const int* l = labels.ptr<int>(i);
-    const float* c = cur.ptr<float>(i);
-    const float* p = prev.ptr<float>(i);
-    const float* g2 = gradient_noise_.ptr<float>(i);
+    const auto* ch = changed.ptr<std::uint8_t>(i);
     const std::uint8_t* mv = movers_at_last.empty() ? nullptr : movers_at_last.ptr<std::uint8_t>(i);
     for (int j = 0; j < mask.cols; ++j) {
       if (!l[j]) continue;
       const auto k = static_cast<std::size_t>(l[j]);
       ++total[k];
       if (mv && mv[j]) ++was_moving[k];
-      const float d = c[j] - p[j];
-      // Unseen at t−1 (NaN) counts as changed: nothing says the region was there.
-      changed[k] += !(d * d <= thr2 * (sigma2 + delta2 * g2[j]));
+      n_changed[k] += ch[j] != 0;
     }
   }
   cv::Mat out = cv::Mat::zeros(mask.size(), CV_8UC1);
@@ -923,7 +918,7 @@ cv::Mat MotionSegmenter::remove_static_regions(const cv::Mat& cur, double sigma,
     for (int j = 0; j < mask.cols; ++j) {
       const auto k = static_cast<std::size_t>(l[j]);
       const double share = 2 * was_moving[k] >= total[k] ? config_.stopped_mover_change_share : config_.static_change_share;
-      if (k && changed[k] < share * total[k]) {
+      if (k && n_changed[k] < share * total[k]) {
         m[j] = 0;
         o[j] = 255;
       }

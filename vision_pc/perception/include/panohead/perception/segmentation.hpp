@@ -119,11 +119,12 @@ class MotionSegmenter {
 
  private:
   void suppress_illumination(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const;
-  cv::Mat remove_fused_ghosts(const cv::Mat& cur, double sigma, const cv::Mat& cur_edge, const cv::Mat& bg_edge,
+  // `changed`: changed_since_last()'s mask of frame t (the tests below all use the same rule).
+  cv::Mat changed_since_last(const cv::Mat& cur, double sigma) const;
+  cv::Mat remove_fused_ghosts(const cv::Mat& changed, const cv::Mat& cur_edge, const cv::Mat& bg_edge,
                               cv::Mat& mask) const;
-  cv::Mat remove_static_regions(const cv::Mat& cur, double sigma, cv::Mat& mask,
-                                const cv::Mat& movers_at_last = cv::Mat()) const;
-  cv::Mat rescue_movers_from_ghosts(const cv::Mat& cur, double sigma, const cv::Mat& cur_edge, const cv::Mat& bg_edge,
+  cv::Mat remove_static_regions(const cv::Mat& changed, cv::Mat& mask, const cv::Mat& movers_at_last = cv::Mat()) const;
+  cv::Mat rescue_movers_from_ghosts(const cv::Mat& changed, const cv::Mat& cur_edge, const cv::Mat& bg_edge,
                                     cv::Mat& ghosts, cv::Mat& mask) const;
   void suppress_misregistration(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
   void suppress_local_illumination(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
