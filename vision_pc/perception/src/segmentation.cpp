@@ -589,6 +589,9 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   } else {
     stored_mask = mask_.clone();
   }
+  // A lighting event reports nothing: the output mask (debug images, the annotated video, the next
+  // frame's "was a mover at t−1") says so too; the stack still marks what was flagged.
+  if (illumination_event) mask_.setTo(0);
   // A slow mover overlaps its own earlier positions, and stored frames that did not flag all of it
   // (the bootstrap's differencing, or a partial region) hold that part as still: the next medians
   // then pull its region back toward where it was. Inside a region found at t, a stored sample

@@ -209,7 +209,10 @@ TEST(Segmentation, LampSwitchedOnIsALightingEventNotMotion) {
       const double mover_az_deg = -120 + 4.0 * t;
       SegmentationStats stats;
       const auto regions = seg.process(scene.frame(t, mover_az_deg), Eigen::Matrix3d::Identity(), true, &stats);
-      if (stats.illumination_event) event_frames.push_back(t);
+      if (stats.illumination_event) {
+        event_frames.push_back(t);
+        EXPECT_EQ(cv::countNonZero(seg.last_mask()), 0) << "an event frame's output mask shows pixels, t = " << t;
+      }
       for (const auto& r : regions) {
         if (std::fabs(r.azimuth_rad / kDeg - LampScene::kBallAzDeg) < 10) ball_frames.push_back(t);
         if (std::fabs(r.azimuth_rad / kDeg - mover_az_deg) < 3) mover_frames.push_back(t);  // hil.eval's gate
