@@ -58,7 +58,10 @@ void Section::fail(std::string_view key, const std::string& reason) const {
 
 std::optional<YAML::Node> Section::child(std::string_view key) const {
   if (!node_ || !node_->IsMap()) return std::nullopt;
-  YAML::Node c = (*node_)[std::string(key)];
+  // Const lookup: yaml-cpp's non-const operator[] inserts a placeholder pair for a missing key, so
+  // every optional key read would grow the document that find_unknown later walks.
+  const YAML::Node& map = *node_;
+  YAML::Node c = map[std::string(key)];
   if (!c.IsDefined() || c.IsNull()) return std::nullopt;
   return c;
 }
