@@ -45,7 +45,7 @@ struct OutlineSums {
 };
 
 OutlineSums outline_sums(const cv::Mat& labels, int n, const cv::Mat& select, const cv::Mat& region,
-                         const cv::Mat& cur_edge, const cv::Mat& bg_edge) {
+                         const EdgeImages& cur_edge, const EdgeImages& bg_edge) {
   const auto size = static_cast<std::size_t>(n);
   OutlineSums s{std::vector<int>(size, 0), std::vector<int>(size, 0), std::vector<double>(size, 0.0),
                 std::vector<double>(size, 0.0)};
@@ -61,8 +61,8 @@ OutlineSums outline_sums(const cv::Mat& labels, int n, const cv::Mat& select, co
                         !region.at<std::uint8_t>(i, j > 0 ? j - 1 : w - 1) || !region.at<std::uint8_t>(i, j + 1 < w ? j + 1 : 0);
       if (!edge) continue;
       ++s.outline[k];
-      s.edge_cur[k] += cur_edge.at<float>(i, j);
-      s.edge_bg[k] += bg_edge.at<float>(i, j);
+      s.edge_cur[k] += cur_edge.magnitude.at<float>(i, j);
+      s.edge_bg[k] += bg_edge.magnitude.at<float>(i, j);
     }
   }
   return s;
@@ -208,15 +208,31 @@ namespace {
 constexpr float kUnseen = std::numeric_limits<float>::quiet_NaN();
 }  // namespace
 
-cv::Mat edge_magnitude(const cv::Mat& img) {
+EdgeImages edge_images(const cv::Mat& img) {
   // cv::patchNaNs, not setTo(0, z != z): OpenCV's compare never matches NaN, so that mask was
   // empty and a NaN's Sobel poisoned every outline sum it touched (the region was never a ghost).
-  cv::Mat z = img.clone(), gx, gy, out;
+  cv::Mat z = img.clone(), gx, gy;
   cv::patchNaNs(z, 0.0);
   wrap_sobel(z, gx, 1, 0, true);
   wrap_sobel(z, gy, 0, 1, true);
-  cv::magnitude(gx, gy, out);
-  return out;
+  EdgeImages e;
+  cv::magnitude(gx, gy, e.magnitude);
+  e.abs_dx = cv::abs(gx);
+  e.abs_dy = cv::abs(gy);
+  return e;
+}
+
+float across_outline(const EdgeImages& e, const cv::Mat& region, int row, int col) {
+  const int w = region.cols, h = region.rows;
+  const auto in = [&](int i, int j) -> float {
+    return i < 0 || i >= h || region.at<std::uint8_t>(i, (j + w) % w) ? 1.f : 0.f;
+  };
+  const int i = row, j = col;
+  const float nx = (in(i - 1, j + 1) + 2 * in(i, j + 1) + in(i + 1, j + 1)) - (in(i - 1, j - 1) + 2 * in(i, j - 1) + in(i + 1, j - 1));
+  const float ny = (in(i + 1, j - 1) + 2 * in(i + 1, j) + in(i + 1, j + 1)) - (in(i - 1, j - 1) + 2 * in(i - 1, j) + in(i - 1, j + 1));
+  const float n = std::sqrt(nx * nx + ny * ny);
+  if (n == 0.f) return e.magnitude.at<float>(row, col);
+  return (e.abs_dx.at<float>(row, col) * std::fabs(nx) + e.abs_dy.at<float>(row, col) * std::fabs(ny)) / n;
 }
 
 std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eigen::Matrix3d& r_base_rig, bool known_pose,
@@ -533,17 +549,18 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     if (config_.shadow_ncc > 0) suppress_illumination(seen_gray, background, mask_);
     if (config_.illumination_window_px > 1) suppress_local_illumination(seen_gray, background, sigma, mask_);
   }
-  cv::Mat ghosts, fused_ghosts, cur_edge, bg_edge;
+  cv::Mat ghosts, fused_ghosts;
+  EdgeImages cur_edge, bg_edge;
   if (config_.ghost_edge_ratio > 0 && cv::countNonZero(mask_) > 0) {
     clean_mask(mask_, config_.close_px, config_.open_px);
-    cur_edge = edge_magnitude(seen_gray);
-    bg_edge = edge_magnitude(background);
+    cur_edge = edge_images(seen_gray);
+    bg_edge = edge_images(background);
     ghosts = remove_ghosts(cur_edge, bg_edge, mask_);
   }
   if (config_.ghost_edge_ratio > 0 && !stack_.empty() && cv::countNonZero(mask_) > 0) {
-    if (cur_edge.empty()) {
-      cur_edge = edge_magnitude(seen_gray);
-      bg_edge = edge_magnitude(background);
+    if (cur_edge.magnitude.empty()) {
+      cur_edge = edge_images(seen_gray);
+      bg_edge = edge_images(background);
     }
     fused_ghosts = remove_fused_ghosts(seen_gray, noise_sigma, cur_edge, bg_edge, mask_);
   }
@@ -719,9 +736,12 @@ void MotionSegmenter::label_first_frames(const cv::Mat& cur) {
   }
 }
 
-cv::Mat MotionSegmenter::remove_ghosts(const cv::Mat& cur_edge, const cv::Mat& bg_edge, cv::Mat& mask) const {
+cv::Mat MotionSegmenter::remove_ghosts(const EdgeImages& cur_edge, const EdgeImages& bg_edge, cv::Mat& mask) const {
   // A real mover has its outline in the current frame; a ghost (where a background object was) has
-  // it in the background instead. Compare gradient magnitude along each region's boundary.
+  // it in the background instead. Compare the edges across each region's boundary (across_outline):
+  // the place an arm left on a horizontally striped shirt (hil.eval case 3) has the stripes on its
+  // outline in both images and the arm's edges, across its sides, only in the background. (The
+  // split tests below keep |∇I|: this cue there cost case 2 an FP frame, docs/perception.md.)
   cv::Mat labels;
   const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
   cv::Mat inner;
@@ -732,9 +752,9 @@ cv::Mat MotionSegmenter::remove_ghosts(const cv::Mat& cur_edge, const cv::Mat& b
     const auto* in = inner.ptr<std::uint8_t>(i);
     for (int j = 0; j < mask.cols; ++j) {
       if (l[j] == 0 || in[j]) continue;
-      // Boundary pixel: sample just outside and inside, i.e. the 3×3 max of the gradient.
-      edge_cur[static_cast<std::size_t>(l[j])] += cur_edge.at<float>(i, j);
-      edge_bg[static_cast<std::size_t>(l[j])] += bg_edge.at<float>(i, j);
+      // Boundary pixel (an 8-neighbour outside): its 3×3 Sobel spans both sides of the outline.
+      edge_cur[static_cast<std::size_t>(l[j])] += across_outline(cur_edge, mask, i, j);
+      edge_bg[static_cast<std::size_t>(l[j])] += across_outline(bg_edge, mask, i, j);
     }
   }
   std::vector<char> ghost(static_cast<std::size_t>(n), 0);
@@ -754,8 +774,8 @@ cv::Mat MotionSegmenter::remove_ghosts(const cv::Mat& cur_edge, const cv::Mat& b
   return out;
 }
 
-cv::Mat MotionSegmenter::rescue_movers_from_ghosts(const cv::Mat& cur, double sigma, const cv::Mat& cur_edge,
-                                                   const cv::Mat& bg_edge, cv::Mat& ghosts, cv::Mat& mask) const {
+cv::Mat MotionSegmenter::rescue_movers_from_ghosts(const cv::Mat& cur, double sigma, const EdgeImages& cur_edge,
+                                                   const EdgeImages& bg_edge, cv::Mat& ghosts, cv::Mat& mask) const {
   // A ghost region that changed since t−1 (by the static test's rule) holds more than the place an
   // object left: the place is unchanged once the object is gone. Split it as a fused ghost (its
   // unchanged parts whose stretch of the outline is stronger in the background) and test what is
@@ -829,8 +849,8 @@ cv::Mat MotionSegmenter::rescue_movers_from_ghosts(const cv::Mat& cur, double si
   return parts;
 }
 
-cv::Mat MotionSegmenter::remove_fused_ghosts(const cv::Mat& cur, double sigma, const cv::Mat& cur_edge,
-                                             const cv::Mat& bg_edge, cv::Mat& mask) const {
+cv::Mat MotionSegmenter::remove_fused_ghosts(const cv::Mat& cur, double sigma, const EdgeImages& cur_edge,
+                                             const EdgeImages& bg_edge, cv::Mat& mask) const {
   // A ghost joined to the mover that left it (an object that starts moving; a mover the first
   // frames' background still holds) escapes the per-region outline test: the region's outline is
   // half object, half ghost. The ghost part has not changed since t−1 (it shows what the camera

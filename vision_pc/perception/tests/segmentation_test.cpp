@@ -446,6 +446,43 @@ TEST(Segmentation, MoverFusedToALargerGhostOfItselfIsFound) {
   EXPECT_EQ(found, checked) << "the body (at least half of it, centred within 2 deg) in frames 4-9";
 }
 
+TEST(Segmentation, PlaceAnArmLeftOnAHorizontallyStripedShirtIsAGhostAndAnArmArrivingThereIsNot) {
+  // hil.eval case 3: an arm hanging in front of a horizontally striped shirt (at rest, so in the
+  // background) swings away and reveals its place. There the stripes' vertical gradient lies on
+  // the outline of the revealed band in frame t as much as in the background, so |∇I| summed on
+  // the outline did not call the band a ghost (reported as a mover); the arm's edges, across the
+  // band's sides, are only in the background. Measured across the outline the band is a ghost,
+  // and an arm arriving over the stripes (its edges across the outline in frame t) stays a mover.
+  World w;
+  constexpr int kLeftPx = 100, kWidthPx = 10, kTopPx = 25, kBottomPx = 65;
+  const cv::Mat base = w.frame(Eigen::Matrix3d::Identity(), {});
+  const auto frame = [&](bool arm) {
+    cv::Mat f(base.size(), CV_8UC3);
+    for (int i = 0; i < f.rows; ++i)
+      for (int j = 0; j < f.cols; ++j) {
+        const bool on_arm = arm && j >= kLeftPx && j < kLeftPx + kWidthPx && i >= kTopPx && i < kBottomPx;
+        // The arm is a shaded cylinder (brightest at its axis), the shirt striped every 4 rows.
+        const double v = on_arm ? 110.0 + 70.0 * std::sin(std::numbers::pi * (j - kLeftPx + 0.5) / kWidthPx)
+                                : ((i / 4) % 2 ? 200.0 : 120.0);
+        const cv::Vec3b tx = base.at<cv::Vec3b>(i, j);  // a faint texture: the dominant-motion fit needs some
+        for (int c = 0; c < 3; ++c) f.at<cv::Vec3b>(i, j)[c] = cv::saturate_cast<std::uint8_t>(v + (tx[c] - 128) / 8.0);
+      }
+    return f;
+  };
+  const double arm_deg = w.spec.col_to_azimuth(kLeftPx + 0.5 * (kWidthPx - 1)) / kDeg;
+  const auto regions_at_arm = [&](bool before, bool after) {
+    MotionSegmenter seg(w.spec, w.valid, SegmentationConfig{});
+    std::vector<Region> regions;
+    for (int t = 0; t <= 10; ++t) regions = seg.process(frame(t < 10 ? before : after), Eigen::Matrix3d::Identity(), true);
+    int n = 0;
+    for (const auto& r : regions)
+      if (std::fabs(r.azimuth_rad / kDeg - arm_deg) < 5.0) ++n;
+    return n;
+  };
+  EXPECT_EQ(regions_at_arm(true, false), 0) << "the place the arm left is reported as a mover";
+  EXPECT_EQ(regions_at_arm(false, true), 1) << "the arm arriving over the stripes is not found";
+}
+
 TEST(Segmentation, MoverTurningBySubPixelStepsStaysAMoverButOneThatStopsDoesNot) {
   // An untextured disk (r 8°) walks at 3°/frame and slows to 1° at its turning point: only its
   // outline changes since t−1, and less than the misregistration tolerance lets the change test
@@ -512,7 +549,7 @@ TEST(Segmentation, LocalMisregistrationOfStaticStructureIsNotMotion) {
   EXPECT_EQ(regions, 0u);
 }
 
-TEST(Segmentation, EdgeMagnitudeTreatsUnseenPixelsAsZero) {
+TEST(Segmentation, EdgeImagesTreatUnseenPixelsAsZero) {
   // The ghost tests sum outline strengths along a region's boundary: one NaN there (a background
   // pixel with too few samples, next to the mirror ring) made the sum NaN and the test false.
   cv::Mat img(20, 40, CV_32FC1, cv::Scalar(100.f));
@@ -520,11 +557,37 @@ TEST(Segmentation, EdgeMagnitudeTreatsUnseenPixelsAsZero) {
   cv::Mat zeroed = img.clone();
   zeroed(cv::Rect(25, 8, 3, 3)).setTo(0.f);
   img(cv::Rect(25, 8, 3, 3)).setTo(std::numeric_limits<float>::quiet_NaN());
-  const cv::Mat got = edge_magnitude(img), want = edge_magnitude(zeroed);
-  ASSERT_EQ(got.type(), CV_32FC1);
-  EXPECT_TRUE(cv::checkRange(got)) << "NaN or Inf in the outline strength";
-  EXPECT_EQ(cv::norm(got, want, cv::NORM_INF), 0.0);
-  EXPECT_GT(got.at<float>(10, 10), 10.f);  // the square's outline is there
+  const EdgeImages got = edge_images(img), want = edge_images(zeroed);
+  for (const auto& [g, w] : {std::pair{got.magnitude, want.magnitude}, std::pair{got.abs_dx, want.abs_dx},
+                             std::pair{got.abs_dy, want.abs_dy}}) {
+    ASSERT_EQ(g.type(), CV_32FC1);
+    EXPECT_TRUE(cv::checkRange(g)) << "NaN or Inf in the outline strength";
+    EXPECT_EQ(cv::norm(g, w, cv::NORM_INF), 0.0);
+  }
+  EXPECT_GT(got.magnitude.at<float>(10, 10), 10.f);  // the square's outline is there
+}
+
+TEST(Segmentation, AcrossOutlineTakesTheGradientAcrossTheOutline) {
+  // A region's vertical side over horizontal stripes: the stripes' gradient runs along the outline
+  // and is no edge across it; a vertical edge there is, in full. At the region's top the stripes'
+  // gradient is across. A one-pixel-wide region has no normal: |∇I|.
+  cv::Mat stripes(20, 40, CV_32FC1), bar(20, 40, CV_32FC1);
+  for (int i = 0; i < 20; ++i)
+    for (int j = 0; j < 40; ++j) {
+      stripes.at<float>(i, j) = (i / 2) % 2 ? 200.f : 100.f;
+      bar.at<float>(i, j) = j >= 10 ? 200.f : 100.f;
+    }
+  cv::Mat region = cv::Mat::zeros(20, 40, CV_8UC1);
+  region(cv::Rect(10, 4, 8, 12)).setTo(255);
+  const EdgeImages es = edge_images(stripes), eb = edge_images(bar);
+  const int row = 7;  // rows 7 | 8: a stripe border, where the stripes' |∂y I| is 50
+  ASSERT_GT(es.abs_dy.at<float>(row, 10), 20.f);
+  EXPECT_EQ(across_outline(es, region, row, 10), 0.f) << "the stripes at the region's left side";
+  EXPECT_FLOAT_EQ(across_outline(eb, region, row, 10), eb.abs_dx.at<float>(row, 10));
+  EXPECT_FLOAT_EQ(across_outline(es, region, 4, 13), es.abs_dy.at<float>(4, 13)) << "at its top";
+  cv::Mat line = cv::Mat::zeros(20, 40, CV_8UC1);
+  line(cv::Rect(10, 4, 1, 12)).setTo(255);
+  EXPECT_FLOAT_EQ(across_outline(es, line, row, 10), es.magnitude.at<float>(row, 10));
 }
 
 TEST(Segmentation, BatcherNetworkSortsEveryInputOfEachSize) {

@@ -15,9 +15,10 @@
 //      (a person pacing near the head, at its turning point) does not put itself into the background;
 //   5. normalised residual n = |cur − bg| / √(σ² + (δ·|∇I|)²) (misregistration of δ px leaves ≈ δ·|∇I|),
 //      moving where n > threshold; morphology, connected components (the 360° seam is joined).
-//   6. ghosts (an object that was background and left): its outline is in the background, not in
-//      frame t — removed, and absorbed into the background once static (unchanged since t−1: a
-//      mover whose own copy the background holds a few pixels behind can pass the outline test);
+//   6. ghosts (an object that was background and left): its outline (the edges across it,
+//      across_outline) is in the background, not in frame t — removed, and absorbed into the
+//      background once static (unchanged since t−1: a mover whose own copy the background holds a
+//      few pixels behind can pass the outline test);
 //   7. illumination, not motion: a flagged pixel whose 5×5 neighbourhood keeps its texture
 //      (normalised cross-correlation with the background ≥ shadow_ncc) while its brightness changed
 //      by a factor in [1/shadow_ratio_max, shadow_ratio_max] is a shadow or a local lighting change;
@@ -96,9 +97,19 @@ std::vector<Region> extract_regions(const cv::Mat& mask, const cv::Mat& score, c
 // merge sort): the background median sorts every pixel's samples with the same branch-free sequence.
 std::vector<std::pair<int, int>> batcher_network(int n);
 
-// |∇I| (3×3 Sobel, 360° wrap) of a CV_32FC1 panorama with unseen (NaN) pixels as 0: the outline
-// strength of the ghost tests; finite everywhere.
-cv::Mat edge_magnitude(const cv::Mat& img);
+// |∂x I|, |∂y I| and |∇I| (3×3 Sobel / 8, 360° wrap) of a CV_32FC1 panorama with unseen (NaN)
+// pixels as 0: the outline strengths of the ghost tests; finite everywhere.
+struct EdgeImages {
+  cv::Mat abs_dx, abs_dy, magnitude;  // CV_32FC1, grey levels per pixel
+};
+EdgeImages edge_images(const cv::Mat& img);
+
+// Strength of the edge across a region's outline at its pixel (row, col), for the whole-region
+// ghost test: (|∂x I|·|n_x| + |∂y I|·|n_y|) / |n| with n the outline's normal, the 3×3 Sobel of
+// `region` (CV_8UC1; rows beyond the panorama count as inside, columns wrap); |∇I| where n = 0 (a
+// part one pixel wide). An object's border lies along its outline; a texture's edges that run
+// across it (a horizontal stripe at a vertical stretch of the outline) add nothing.
+float across_outline(const EdgeImages& e, const cv::Mat& region, int row, int col);
 
 // Morphological clean-up with horizontal wrap (close then open).
 void clean_mask(cv::Mat& mask, int close_px, int open_px);
@@ -119,15 +130,15 @@ class MotionSegmenter {
 
  private:
   void suppress_illumination(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const;
-  cv::Mat remove_fused_ghosts(const cv::Mat& cur, double sigma, const cv::Mat& cur_edge, const cv::Mat& bg_edge,
+  cv::Mat remove_fused_ghosts(const cv::Mat& cur, double sigma, const EdgeImages& cur_edge, const EdgeImages& bg_edge,
                               cv::Mat& mask) const;
   cv::Mat remove_static_regions(const cv::Mat& cur, double sigma, cv::Mat& mask,
                                 const cv::Mat& movers_at_last = cv::Mat()) const;
-  cv::Mat rescue_movers_from_ghosts(const cv::Mat& cur, double sigma, const cv::Mat& cur_edge, const cv::Mat& bg_edge,
+  cv::Mat rescue_movers_from_ghosts(const cv::Mat& cur, double sigma, const EdgeImages& cur_edge, const EdgeImages& bg_edge,
                                     cv::Mat& ghosts, cv::Mat& mask) const;
   void suppress_misregistration(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
   void suppress_local_illumination(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
-  cv::Mat remove_ghosts(const cv::Mat& cur_edge, const cv::Mat& bg_edge, cv::Mat& mask) const;
+  cv::Mat remove_ghosts(const EdgeImages& cur_edge, const EdgeImages& bg_edge, cv::Mat& mask) const;
   void label_first_frames(const cv::Mat& cur);
 
   PanoramaSpec spec_;
