@@ -38,7 +38,8 @@ int find_root(std::vector<int>& parent, int x) {
 
 // Per label of `labels` (n labels) over the pixels where `select` is set (empty: every labelled
 // pixel): area, and on the outline of `region` (a 4-neighbour outside it; columns wrap) the pixel
-// count and the summed gradient magnitude of frame t and of the background — the ghost tests' cue.
+// count and the summed edge across it (across_outline's projection) of frame t and of the
+// background — the split tests' cue.
 struct OutlineSums {
   std::vector<int> area, outline;
   std::vector<double> edge_cur, edge_bg;
@@ -61,8 +62,8 @@ OutlineSums outline_sums(const cv::Mat& labels, int n, const cv::Mat& select, co
                         !region.at<std::uint8_t>(i, j > 0 ? j - 1 : w - 1) || !region.at<std::uint8_t>(i, j + 1 < w ? j + 1 : 0);
       if (!edge) continue;
       ++s.outline[k];
-      s.edge_cur[k] += cur_edge.magnitude.at<float>(i, j);
-      s.edge_bg[k] += bg_edge.magnitude.at<float>(i, j);
+      s.edge_cur[k] += across_outline(cur_edge, region, i, j).projection;
+      s.edge_bg[k] += across_outline(bg_edge, region, i, j).projection;
     }
   }
   return s;
@@ -211,18 +212,16 @@ constexpr float kUnseen = std::numeric_limits<float>::quiet_NaN();
 EdgeImages edge_images(const cv::Mat& img) {
   // cv::patchNaNs, not setTo(0, z != z): OpenCV's compare never matches NaN, so that mask was
   // empty and a NaN's Sobel poisoned every outline sum it touched (the region was never a ghost).
-  cv::Mat z = img.clone(), gx, gy;
+  cv::Mat z = img.clone();
   cv::patchNaNs(z, 0.0);
-  wrap_sobel(z, gx, 1, 0, true);
-  wrap_sobel(z, gy, 0, 1, true);
   EdgeImages e;
-  cv::magnitude(gx, gy, e.magnitude);
-  e.abs_dx = cv::abs(gx);
-  e.abs_dy = cv::abs(gy);
+  wrap_sobel(z, e.dx, 1, 0, true);
+  wrap_sobel(z, e.dy, 0, 1, true);
+  cv::magnitude(e.dx, e.dy, e.magnitude);
   return e;
 }
 
-float across_outline(const EdgeImages& e, const cv::Mat& region, int row, int col) {
+OutlineEdge across_outline(const EdgeImages& e, const cv::Mat& region, int row, int col) {
   const int w = region.cols, h = region.rows;
   const auto in = [&](int i, int j) -> float {
     return i < 0 || i >= h || region.at<std::uint8_t>(i, (j + w) % w) ? 1.f : 0.f;
@@ -231,8 +230,12 @@ float across_outline(const EdgeImages& e, const cv::Mat& region, int row, int co
   const float nx = (in(i - 1, j + 1) + 2 * in(i, j + 1) + in(i + 1, j + 1)) - (in(i - 1, j - 1) + 2 * in(i, j - 1) + in(i + 1, j - 1));
   const float ny = (in(i + 1, j - 1) + 2 * in(i + 1, j) + in(i + 1, j + 1)) - (in(i - 1, j - 1) + 2 * in(i - 1, j) + in(i - 1, j + 1));
   const float n = std::sqrt(nx * nx + ny * ny);
-  if (n == 0.f) return e.magnitude.at<float>(row, col);
-  return (e.abs_dx.at<float>(row, col) * std::fabs(nx) + e.abs_dy.at<float>(row, col) * std::fabs(ny)) / n;
+  if (n == 0.f) {
+    const float m = e.magnitude.at<float>(row, col);
+    return {m, m};
+  }
+  const float gx = e.dx.at<float>(row, col), gy = e.dy.at<float>(row, col);
+  return {(std::fabs(gx) * std::fabs(nx) + std::fabs(gy) * std::fabs(ny)) / n, std::fabs(gx * nx + gy * ny) / n};
 }
 
 std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eigen::Matrix3d& r_base_rig, bool known_pose,
@@ -746,26 +749,37 @@ cv::Mat MotionSegmenter::remove_ghosts(const EdgeImages& cur_edge, const EdgeIma
   // A real mover has its outline in the current frame; a ghost (where a background object was) has
   // it in the background instead. Compare the edges across each region's boundary (across_outline):
   // the place an arm left on a horizontally striped shirt (hil.eval case 3) has the stripes on its
-  // outline in both images and the arm's edges, across its sides, only in the background. (The
-  // split tests below keep |∇I|: this cue there cost case 2 an FP frame, docs/perception.md.)
+  // outline in both images and the arm's edges, across its sides, only in the background. A ghost
+  // must be one by both measures: the projection also drops a texture's edges that cross a
+  // diagonal stretch of the outline, but on a texture whose gradients point every way it keeps
+  // ≈ 2/π of them at random, so alone it drops a finely textured mover about as often as not.
   cv::Mat labels;
   const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
   cv::Mat inner;
   cv::erode(mask, inner, cv::getStructuringElement(cv::MORPH_RECT, {3, 3}));
-  std::vector<double> edge_cur(static_cast<std::size_t>(n), 0.0), edge_bg(static_cast<std::size_t>(n), 0.0);
+  struct Sums {
+    double axes = 0.0, projection = 0.0;
+  };
+  const auto size = static_cast<std::size_t>(n);
+  std::vector<Sums> edge_cur(size), edge_bg(size);
   for (int i = 0; i < mask.rows; ++i) {
     const int* l = labels.ptr<int>(i);
     const auto* in = inner.ptr<std::uint8_t>(i);
     for (int j = 0; j < mask.cols; ++j) {
       if (l[j] == 0 || in[j]) continue;
       // Boundary pixel (an 8-neighbour outside): its 3×3 Sobel spans both sides of the outline.
-      edge_cur[static_cast<std::size_t>(l[j])] += across_outline(cur_edge, mask, i, j);
-      edge_bg[static_cast<std::size_t>(l[j])] += across_outline(bg_edge, mask, i, j);
+      const auto k = static_cast<std::size_t>(l[j]);
+      const OutlineEdge c = across_outline(cur_edge, mask, i, j), b = across_outline(bg_edge, mask, i, j);
+      edge_cur[k].axes += c.axes;
+      edge_cur[k].projection += c.projection;
+      edge_bg[k].axes += b.axes;
+      edge_bg[k].projection += b.projection;
     }
   }
-  std::vector<char> ghost(static_cast<std::size_t>(n), 0);
-  for (int k = 1; k < n; ++k)
-    ghost[static_cast<std::size_t>(k)] = edge_bg[static_cast<std::size_t>(k)] > config_.ghost_edge_ratio * edge_cur[static_cast<std::size_t>(k)];
+  const double r = config_.ghost_edge_ratio;
+  std::vector<char> ghost(size, 0);
+  for (std::size_t k = 1; k < size; ++k)
+    ghost[k] = edge_bg[k].axes > r * edge_cur[k].axes && edge_bg[k].projection > r * edge_cur[k].projection;
   cv::Mat out = cv::Mat::zeros(mask.size(), CV_8UC1);
   for (int i = 0; i < mask.rows; ++i) {
     const int* l = labels.ptr<int>(i);

@@ -561,8 +561,8 @@ TEST(Segmentation, EdgeImagesTreatUnseenPixelsAsZero) {
   zeroed(cv::Rect(25, 8, 3, 3)).setTo(0.f);
   img(cv::Rect(25, 8, 3, 3)).setTo(std::numeric_limits<float>::quiet_NaN());
   const EdgeImages got = edge_images(img), want = edge_images(zeroed);
-  for (const auto& [g, w] : {std::pair{got.magnitude, want.magnitude}, std::pair{got.abs_dx, want.abs_dx},
-                             std::pair{got.abs_dy, want.abs_dy}}) {
+  for (const auto& [g, w] : {std::pair{got.magnitude, want.magnitude}, std::pair{got.dx, want.dx},
+                             std::pair{got.dy, want.dy}}) {
     ASSERT_EQ(g.type(), CV_32FC1);
     EXPECT_TRUE(cv::checkRange(g)) << "NaN or Inf in the outline strength";
     EXPECT_EQ(cv::norm(g, w, cv::NORM_INF), 0.0);
@@ -584,13 +584,46 @@ TEST(Segmentation, AcrossOutlineTakesTheGradientAcrossTheOutline) {
   region(cv::Rect(10, 4, 8, 12)).setTo(255);
   const EdgeImages es = edge_images(stripes), eb = edge_images(bar);
   const int row = 7;  // rows 7 | 8: a stripe border, where the stripes' |∂y I| is 50
-  ASSERT_GT(es.abs_dy.at<float>(row, 10), 20.f);
-  EXPECT_EQ(across_outline(es, region, row, 10), 0.f) << "the stripes at the region's left side";
-  EXPECT_FLOAT_EQ(across_outline(eb, region, row, 10), eb.abs_dx.at<float>(row, 10));
-  EXPECT_FLOAT_EQ(across_outline(es, region, 4, 13), es.abs_dy.at<float>(4, 13)) << "at its top";
-  cv::Mat line = cv::Mat::zeros(20, 40, CV_8UC1);
-  line(cv::Rect(10, 4, 1, 12)).setTo(255);
-  EXPECT_FLOAT_EQ(across_outline(es, line, row, 10), es.magnitude.at<float>(row, 10));
+  ASSERT_GT(std::fabs(es.dy.at<float>(row, 10)), 20.f);
+  for (const auto& [name, get] : {std::pair{"axes", +[](OutlineEdge e) { return e.axes; }},
+                                  std::pair{"projection", +[](OutlineEdge e) { return e.projection; }}}) {
+    SCOPED_TRACE(name);
+    EXPECT_EQ(get(across_outline(es, region, row, 10)), 0.f) << "the stripes at the region's left side";
+    EXPECT_FLOAT_EQ(get(across_outline(eb, region, row, 10)), std::fabs(eb.dx.at<float>(row, 10)));
+    EXPECT_FLOAT_EQ(get(across_outline(es, region, 4, 13)), std::fabs(es.dy.at<float>(4, 13))) << "at its top";
+    cv::Mat line = cv::Mat::zeros(20, 40, CV_8UC1);
+    line(cv::Rect(10, 4, 1, 12)).setTo(255);
+    EXPECT_FLOAT_EQ(get(across_outline(es, line, row, 10)), es.magnitude.at<float>(row, 10));
+  }
+}
+
+TEST(Segmentation, AcrossOutlineProjectionDropsAnEdgeCrossingADiagonalOutline) {
+  // A region below the diagonal i = j, over stripes parallel to the other diagonal (i + j constant):
+  // at the outline the stripes' gradient (1, 1) is perpendicular to the normal (1, −1), so the
+  // projection is 0; the per-axis measure counts them (|∂x I| + |∂y I|)/√2. Stripes along the
+  // outline (i − j constant) are an edge across it, in full by both.
+  const int h = 30, w = 30;
+  cv::Mat across(h, w, CV_32FC1), along(h, w, CV_32FC1), region = cv::Mat::zeros(h, w, CV_8UC1);
+  for (int i = 0; i < h; ++i)
+    for (int j = 0; j < w; ++j) {
+      across.at<float>(i, j) = ((i + j) / 3) % 2 ? 200.f : 100.f;
+      along.at<float>(i, j) = i - j >= 0 ? 200.f : 100.f;
+      if (i > j && i >= 5 && i < 25 && j >= 5) region.at<std::uint8_t>(i, j) = 255;
+    }
+  const EdgeImages ea = edge_images(across), el = edge_images(along);
+  int checked = 0;
+  for (int k = 8; k < 20; ++k) {
+    const int i = k + 1, j = k;  // on the region's diagonal side
+    if (ea.magnitude.at<float>(i, j) < 10.f) continue;  // between two stripe borders
+    const OutlineEdge a = across_outline(ea, region, i, j);
+    EXPECT_NEAR(a.projection, 0.f, 1e-3f) << i << "," << j;
+    EXPECT_GT(a.axes, 0.5f * ea.magnitude.at<float>(i, j)) << i << "," << j;
+    ++checked;
+    const OutlineEdge b = across_outline(el, region, i, j);
+    EXPECT_NEAR(b.projection, el.magnitude.at<float>(i, j), 1e-3f) << i << "," << j;
+    EXPECT_NEAR(b.axes, el.magnitude.at<float>(i, j), 1e-3f) << i << "," << j;
+  }
+  EXPECT_GT(checked, 3);
 }
 
 TEST(Segmentation, BatcherNetworkSortsEveryInputOfEachSize) {

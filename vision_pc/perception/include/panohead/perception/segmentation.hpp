@@ -97,19 +97,24 @@ std::vector<Region> extract_regions(const cv::Mat& mask, const cv::Mat& score, c
 // merge sort): the background median sorts every pixel's samples with the same branch-free sequence.
 std::vector<std::pair<int, int>> batcher_network(int n);
 
-// |∂x I|, |∂y I| and |∇I| (3×3 Sobel / 8, 360° wrap) of a CV_32FC1 panorama with unseen (NaN)
+// ∂x I, ∂y I and |∇I| (3×3 Sobel / 8, 360° wrap) of a CV_32FC1 panorama with unseen (NaN)
 // pixels as 0: the outline strengths of the ghost tests; finite everywhere.
 struct EdgeImages {
-  cv::Mat abs_dx, abs_dy, magnitude;  // CV_32FC1, grey levels per pixel
+  cv::Mat dx, dy, magnitude;  // CV_32FC1, grey levels per pixel
 };
 EdgeImages edge_images(const cv::Mat& img);
 
-// Strength of the edge across a region's outline at its pixel (row, col), for the whole-region
-// ghost test: (|∂x I|·|n_x| + |∂y I|·|n_y|) / |n| with n the outline's normal, the 3×3 Sobel of
-// `region` (CV_8UC1; rows beyond the panorama count as inside, columns wrap); |∇I| where n = 0 (a
-// part one pixel wide). An object's border lies along its outline; a texture's edges that run
-// across it (a horizontal stripe at a vertical stretch of the outline) add nothing.
-float across_outline(const EdgeImages& e, const cv::Mat& region, int row, int col);
+// Strength of the edge across a region's outline at its pixel (row, col), for the ghost tests,
+// with n the outline's normal, the 3×3 Sobel of `region` (CV_8UC1; rows beyond the panorama count
+// as inside, columns wrap), and |∇I| where n = 0 (a part one pixel wide). An object's border lies
+// along its outline; a texture's edges that run across it add nothing.
+//   axes:       (|∂x I|·|n_x| + |∂y I|·|n_y|) / |n| — a horizontal stripe at a vertical stretch of
+//               the outline adds nothing;
+//   projection: |∇I·n| / |n| — nor does an edge running across a diagonal stretch (axes counts it).
+struct OutlineEdge {
+  float axes = 0.f, projection = 0.f;
+};
+OutlineEdge across_outline(const EdgeImages& e, const cv::Mat& region, int row, int col);
 
 // Morphological clean-up with horizontal wrap (close then open).
 void clean_mask(cv::Mat& mask, int close_px, int open_px);
