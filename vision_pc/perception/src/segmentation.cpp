@@ -62,8 +62,9 @@ OutlineSums outline_sums(const cv::Mat& labels, int n, const cv::Mat& select, co
                         !region.at<std::uint8_t>(i, j > 0 ? j - 1 : w - 1) || !region.at<std::uint8_t>(i, j + 1 < w ? j + 1 : 0);
       if (!edge) continue;
       ++s.outline[k];
-      s.edge_cur[k] += across_outline(cur_edge, region, i, j).projection;
-      s.edge_bg[k] += across_outline(bg_edge, region, i, j).projection;
+      const auto [c, b] = across_outline(cur_edge, bg_edge, region, i, j);
+      s.edge_cur[k] += c.projection;
+      s.edge_bg[k] += b.projection;
     }
   }
   return s;
@@ -221,7 +222,20 @@ EdgeImages edge_images(const cv::Mat& img) {
   return e;
 }
 
-OutlineEdge across_outline(const EdgeImages& e, const cv::Mat& region, int row, int col) {
+namespace {
+// Projects the edge at (row, col) on the outline's normal (nx, ny), |n| = n (0: no normal).
+OutlineEdge project_edge(const EdgeImages& e, float nx, float ny, float n, int row, int col) {
+  if (n == 0.f) {
+    const float m = e.magnitude.at<float>(row, col);
+    return {m, m};
+  }
+  const float gx = e.dx.at<float>(row, col), gy = e.dy.at<float>(row, col);
+  return {(std::fabs(gx) * std::fabs(nx) + std::fabs(gy) * std::fabs(ny)) / n, std::fabs(gx * nx + gy * ny) / n};
+}
+}  // namespace
+
+std::pair<OutlineEdge, OutlineEdge> across_outline(const EdgeImages& cur, const EdgeImages& bg, const cv::Mat& region,
+                                                   int row, int col) {
   const int w = region.cols, h = region.rows;
   const auto in = [&](int i, int j) -> float {
     return i < 0 || i >= h || region.at<std::uint8_t>(i, (j + w) % w) ? 1.f : 0.f;
@@ -230,12 +244,11 @@ OutlineEdge across_outline(const EdgeImages& e, const cv::Mat& region, int row, 
   const float nx = (in(i - 1, j + 1) + 2 * in(i, j + 1) + in(i + 1, j + 1)) - (in(i - 1, j - 1) + 2 * in(i, j - 1) + in(i + 1, j - 1));
   const float ny = (in(i + 1, j - 1) + 2 * in(i + 1, j) + in(i + 1, j + 1)) - (in(i - 1, j - 1) + 2 * in(i - 1, j) + in(i - 1, j + 1));
   const float n = std::sqrt(nx * nx + ny * ny);
-  if (n == 0.f) {
-    const float m = e.magnitude.at<float>(row, col);
-    return {m, m};
-  }
-  const float gx = e.dx.at<float>(row, col), gy = e.dy.at<float>(row, col);
-  return {(std::fabs(gx) * std::fabs(nx) + std::fabs(gy) * std::fabs(ny)) / n, std::fabs(gx * nx + gy * ny) / n};
+  return {project_edge(cur, nx, ny, n, row, col), project_edge(bg, nx, ny, n, row, col)};
+}
+
+OutlineEdge across_outline(const EdgeImages& e, const cv::Mat& region, int row, int col) {
+  return across_outline(e, e, region, row, col).first;
 }
 
 std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eigen::Matrix3d& r_base_rig, bool known_pose,
@@ -769,7 +782,7 @@ cv::Mat MotionSegmenter::remove_ghosts(const EdgeImages& cur_edge, const EdgeIma
       if (l[j] == 0 || in[j]) continue;
       // Boundary pixel (an 8-neighbour outside): its 3×3 Sobel spans both sides of the outline.
       const auto k = static_cast<std::size_t>(l[j]);
-      const OutlineEdge c = across_outline(cur_edge, mask, i, j), b = across_outline(bg_edge, mask, i, j);
+      const auto [c, b] = across_outline(cur_edge, bg_edge, mask, i, j);
       edge_cur[k].axes += c.axes;
       edge_cur[k].projection += c.projection;
       edge_bg[k].axes += b.axes;

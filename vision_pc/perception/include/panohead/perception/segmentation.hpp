@@ -115,6 +115,9 @@ struct OutlineEdge {
   float axes = 0.f, projection = 0.f;
 };
 OutlineEdge across_outline(const EdgeImages& e, const cv::Mat& region, int row, int col);
+// The same in frame t and in the background, the normal computed once.
+std::pair<OutlineEdge, OutlineEdge> across_outline(const EdgeImages& cur, const EdgeImages& bg, const cv::Mat& region,
+                                                   int row, int col);
 
 // Morphological clean-up with horizontal wrap (close then open).
 void clean_mask(cv::Mat& mask, int close_px, int open_px);
