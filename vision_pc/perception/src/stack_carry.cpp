@@ -1,9 +1,12 @@
 // One map applied to several images (stack_carry.hpp).
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
+#include <array>
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -12,20 +15,96 @@
 namespace panohead::perception {
 namespace {
 
-// One row's bilinear taps (element offsets into the source, weights) and nearest taps, decoded
-// once and applied to every frame of the stack.
+// A run of pixels whose taps all advance by one element per pixel (a smooth map: everywhere but
+// where the integer part of the map jumps or wraps): there the sources are read as contiguous
+// arrays and the loop vectorises. Offsets (elements into the source) of the first pixel's taps;
+// a nearest run uses o00 only.
+struct Run {
+  int first, length;
+  std::int32_t o00, o01, o10, o11;
+};
+
+// One row's taps, decoded once and applied to every frame of the stack: the bilinear weights, the
+// wrapped source column and row of each pixel's first tap, the runs.
 struct RowTaps {
-  std::vector<std::int32_t> o00, o01, o10, o11, nearest;
   std::vector<float> w0, w1, w2, w3;
-  // Runs of pixels whose four taps all advance by one element per pixel (a smooth map: everywhere
-  // but where the integer part of the map jumps or wraps): there the sources are read as
-  // contiguous arrays and the loop vectorises; (first pixel, length).
-  std::vector<std::pair<int, int>> runs, nearest_runs;
-  explicit RowTaps(std::size_t w) : o00(w), o01(w), o10(w), o11(w), nearest(w), w0(w), w1(w), w2(w), w3(w) {
+  std::vector<std::int16_t> col, row;
+  std::vector<std::uint8_t> next;  // pixel continues the run of the one before (w + 1: a sentinel)
+  std::vector<Run> runs, nearest_runs;
+  explicit RowTaps(std::size_t w) : w0(w), w1(w), w2(w), w3(w), col(w), row(w), next(w + 1) {
     runs.reserve(w);
     nearest_runs.reserve(w);
   }
 };
+
+// cv::remap's BORDER_WRAP index (cv::borderInterpolate) of any position.
+inline int wrap_index(int p, int n) { return p < 0 ? p - ((p - n + 1) / n) * n : (p >= n ? p % n : p); }
+
+// The decoding loops are separate functions on restrict pointers and not inlined: so GCC
+// vectorises them (it does not inside the carry's loop, nor through RowTaps' vectors).
+
+[[gnu::noinline]] void bilinear_weights(const std::uint16_t* __restrict pf, int w, float* __restrict w0, float* __restrict w1,
+                                        float* __restrict w2, float* __restrict w3) {
+  // cv::remap's bilinear weights: products of multiples of 1/32, exact in float.
+  constexpr int kTab = cv::INTER_TAB_SIZE;
+  constexpr float kStep = 1.f / kTab;
+  for (int j = 0; j < w; ++j) {
+    const float fx = static_cast<float>(pf[j] & (kTab - 1)) * kStep, fy = static_cast<float>(pf[j] >> cv::INTER_BITS) * kStep;
+    w0[j] = (1.f - fy) * (1.f - fx), w1[j] = (1.f - fy) * fx, w2[j] = fy * (1.f - fx), w3[j] = fy * fx;
+  }
+}
+
+// Wrapped column and row of each (x, y) of the row (CV_16SC2), as cv::borderInterpolate's
+// BORDER_WRAP: without a branch where every position is within one period of the image.
+[[gnu::noinline]] void wrap_positions(const std::int16_t* __restrict pxy, int w, int h, std::int16_t* __restrict col,
+                                      std::int16_t* __restrict row) {
+  std::int16_t min_x = 0, max_x = 0, min_y = 0, max_y = 0;
+  for (int j = 0; j < w; ++j) {
+    min_x = std::min(min_x, pxy[2 * j]), max_x = std::max(max_x, pxy[2 * j]);
+    min_y = std::min(min_y, pxy[2 * j + 1]), max_y = std::max(max_y, pxy[2 * j + 1]);
+  }
+  if (min_x >= -w && max_x < 2 * w && min_y >= -h && max_y < 2 * h) {
+    const auto w16 = static_cast<std::int16_t>(w), h16 = static_cast<std::int16_t>(h);
+    for (int j = 0; j < w; ++j) {
+      const std::int16_t x = pxy[2 * j], y = pxy[2 * j + 1];
+      col[j] = static_cast<std::int16_t>(x + (x < 0 ? w16 : 0) - (x >= w16 ? w16 : 0));
+      row[j] = static_cast<std::int16_t>(y + (y < 0 ? h16 : 0) - (y >= h16 ? h16 : 0));
+    }
+    return;
+  }
+  for (int j = 0; j < w; ++j) {
+    col[j] = static_cast<std::int16_t>(wrap_index(pxy[2 * j], w));
+    row[j] = static_cast<std::int16_t>(wrap_index(pxy[2 * j + 1], h));
+  }
+}
+
+// next[j]: pixel j's taps are those of pixel j − 1 moved by one column, in the same rows; for the
+// bilinear taps (`pair`) also its second column does not wrap to 0 (col = w − 1).
+[[gnu::noinline]] void continuations(const std::int16_t* __restrict col, const std::int16_t* __restrict row, int w, bool pair,
+                                     std::uint8_t* __restrict next) {
+  const auto last = static_cast<std::int16_t>(pair ? w - 1 : w);
+  next[0] = 0;
+  for (int j = 1; j < w; ++j)
+    next[j] = static_cast<std::uint8_t>((col[j] == col[j - 1] + 1) & (row[j] == row[j - 1]) & (col[j] != last));
+  next[w] = 0;
+}
+
+void find_runs(const RowTaps& t, int w, int h, std::int32_t step, bool pair, std::vector<Run>& runs) {
+  runs.clear();
+  for (int j = 0; j < w;) {
+    const auto* end = static_cast<const std::uint8_t*>(std::memchr(t.next.data() + j + 1, 0, static_cast<std::size_t>(w - j)));
+    const int n = static_cast<int>(end - (t.next.data() + j));
+    const auto q = static_cast<std::size_t>(j);
+    const std::int32_t x0 = t.col[q], y0 = t.row[q] * step;
+    if (pair) {
+      const std::int32_t x1 = x0 + 1 < w ? x0 + 1 : 0, y1 = (t.row[q] + 1 < h ? t.row[q] + 1 : 0) * step;
+      runs.push_back({j, n, y0 + x0, y0 + x1, y1 + x0, y1 + x1});
+    } else {
+      runs.push_back({j, n, y0 + x0, 0, 0, 0});
+    }
+    j += n;
+  }
+}
 
 }  // namespace
 
@@ -53,11 +132,6 @@ void carry_stack_frames(std::span<const cv::Mat> gray_src, std::span<cv::Mat> gr
   };
   for (auto& d : gray_dst) prepare(d, h, w, CV_32FC1, gray_src);
   for (auto& d : mask_dst) prepare(d, h, w, CV_8UC1, mask_src);
-  // cv::remap's bilinear weights are products of multiples of 1/32, exact in float, summed in this
-  // order; its BORDER_WRAP index is cv::borderInterpolate's (for the nearest tap too).
-  constexpr int kTab = cv::INTER_TAB_SIZE;
-  constexpr float kStep = 1.f / kTab;
-  const auto wrap = [](int p, int n) { return p < 0 ? p - ((p - n + 1) / n) * n : (p >= n ? p % n : p); };
   const auto gray_step = static_cast<std::int32_t>(first_gray ? first_gray->step[0] / sizeof(float) : 0);
   const auto mask_step = static_cast<std::int32_t>(first_mask ? first_mask->step[0] : 0);
   constexpr float kUnseen = std::numeric_limits<float>::quiet_NaN();
@@ -67,35 +141,22 @@ void carry_stack_frames(std::span<const cv::Mat> gray_src, std::span<cv::Mat> gr
     const auto* pf = frac.ptr<std::uint16_t>(i);
     const auto* pn = mask_src.empty() ? nullptr : near_xy.ptr<std::int16_t>(i);
     const auto* in = inside.ptr<std::uint8_t>(i);
-    for (int j = 0; j < w; ++j) {
-      const auto q = static_cast<std::size_t>(j);
-      const int sx = pxy[2 * j], sy = pxy[2 * j + 1];
-      const float fx = static_cast<float>(pf[j] & (kTab - 1)) * kStep, fy = static_cast<float>(pf[j] >> cv::INTER_BITS) * kStep;
-      t.w0[q] = (1.f - fy) * (1.f - fx), t.w1[q] = (1.f - fy) * fx, t.w2[q] = fy * (1.f - fx), t.w3[q] = fy * fx;
-      const int x0 = wrap(sx, w), x1 = wrap(sx + 1, w), y0 = wrap(sy, h) * gray_step, y1 = wrap(sy + 1, h) * gray_step;
-      t.o00[q] = y0 + x0, t.o01[q] = y0 + x1, t.o10[q] = y1 + x0, t.o11[q] = y1 + x1;
-      t.nearest[q] = pn ? wrap(pn[2 * j + 1], h) * mask_step + wrap(pn[2 * j], w) : 0;
-    }
-    t.runs.clear();
-    t.nearest_runs.clear();
-    const auto next_in_run = [&t](std::size_t q) {
-      return t.o00[q] == t.o00[q - 1] + 1 && t.o01[q] == t.o01[q - 1] + 1 && t.o10[q] == t.o10[q - 1] + 1 &&
-             t.o11[q] == t.o11[q - 1] + 1;
-    };
-    for (int j = 0, n = 1; j < w; j += n, n = 1) {
-      while (j + n < w && next_in_run(static_cast<std::size_t>(j + n))) ++n;
-      t.runs.emplace_back(j, n);
-    }
-    for (int j = 0, n = 1; pn && j < w; j += n, n = 1) {
-      while (j + n < w && t.nearest[static_cast<std::size_t>(j + n)] == t.nearest[static_cast<std::size_t>(j + n - 1)] + 1) ++n;
-      t.nearest_runs.emplace_back(j, n);
+    bilinear_weights(pf, w, t.w0.data(), t.w1.data(), t.w2.data(), t.w3.data());
+    wrap_positions(pxy, w, h, t.col.data(), t.row.data());
+    continuations(t.col.data(), t.row.data(), w, true, t.next.data());
+    find_runs(t, w, h, gray_step, true, t.runs);
+    if (pn) {
+      wrap_positions(pn, w, h, t.col.data(), t.row.data());
+      continuations(t.col.data(), t.row.data(), w, false, t.next.data());
+      find_runs(t, w, h, mask_step, false, t.nearest_runs);
     }
     for (std::size_t k = 0; k < gray_src.size(); ++k) {
       const float* s = gray_src[k].ptr<float>(0);
       float* d = gray_dst[k].ptr<float>(i);
-      for (const auto& [j0, n] : t.runs) {
+      for (const Run& r : t.runs) {
+        const int j0 = r.first, n = r.length;
         const auto q0 = static_cast<std::size_t>(j0);
-        const float *a = s + t.o00[q0], *b = s + t.o01[q0], *c = s + t.o10[q0], *e = s + t.o11[q0];
+        const float *a = s + r.o00, *b = s + r.o01, *c = s + r.o10, *e = s + r.o11;
         const float *w0 = t.w0.data() + q0, *w1 = t.w1.data() + q0, *w2 = t.w2.data() + q0, *w3 = t.w3.data() + q0;
         const std::uint8_t* seen = in + j0;
         float* out = d + j0;
@@ -113,7 +174,7 @@ void carry_stack_frames(std::span<const cv::Mat> gray_src, std::span<cv::Mat> gr
     for (std::size_t k = 0; k < mask_src.size(); ++k) {
       const std::uint8_t* s = mask_src[k].ptr<std::uint8_t>(0);
       std::uint8_t* d = mask_dst[k].ptr<std::uint8_t>(i);
-      for (const auto& [j0, n] : t.nearest_runs) std::memcpy(d + j0, s + t.nearest[static_cast<std::size_t>(j0)], static_cast<std::size_t>(n));
+      for (const Run& r : t.nearest_runs) std::memcpy(d + r.first, s + r.o00, static_cast<std::size_t>(r.length));
     }
   }
 }

@@ -107,5 +107,38 @@ TEST(StackCarry, SmoothMapOfAHeadTurnEqualsRemapBitForBit) {
   }
 }
 
+TEST(StackCarry, SampledEverywhereEqualsRemapOfImageAndMaskWithFloatMapsBitForBit) {
+  // Sampled at every pixel (as Motion2D's warps are), the carry is cv::remap(INTER_LINEAR) and
+  // cv::remap(INTER_NEAREST) with float maps, BORDER_WRAP (rows wrap too), bit for bit — also
+  // where the map leaves the image by more than one period (the decoder's slow path) and across
+  // the 360° seam.
+  const int w = 90, h = 24;
+  cv::Mat mx(h, w, CV_32FC1), my(h, w, CV_32FC1), everywhere(h, w, CV_8UC1, cv::Scalar(1));
+  cv::RNG rng(17);
+  for (int i = 0; i < h; ++i)
+    for (int j = 0; j < w; ++j) {
+      // Row 3 jumps by three periods, row 5 by minus two; the rest is a head turn's smooth map
+      // with noise, across the seam.
+      const double far_x = i == 3 ? 3.0 * w : (i == 5 ? -2.0 * w : 0.0), far_y = i == 7 ? 2.5 * h : 0.0;
+      mx.at<float>(i, j) = static_cast<float>(j + 41.7 + far_x + rng.uniform(-1.5, 1.5));
+      my.at<float>(i, j) = static_cast<float>(i - 1.3 + far_y + rng.uniform(-1.5, 1.5));
+    }
+  cv::Mat gray(h, w, CV_32FC1), seen(h, w, CV_8UC1);
+  rng.fill(gray, cv::RNG::UNIFORM, 0.0, 255.0);
+  rng.fill(seen, cv::RNG::UNIFORM, 0, 2);
+  seen *= 255;
+  cv::Mat xy, frac, near_xy, none, got_gray, got_seen, want_gray, want_seen;
+  cv::convertMaps(mx, my, xy, frac, CV_16SC2, false);
+  cv::convertMaps(mx, my, near_xy, none, CV_16SC2, true);
+  carry_stack_frames({&gray, 1}, {&got_gray, 1}, {&seen, 1}, {&got_seen, 1}, xy, frac, near_xy, everywhere, 1.f, 0.f);
+  cv::remap(gray, want_gray, mx, my, cv::INTER_LINEAR, cv::BORDER_WRAP);
+  cv::remap(seen, want_seen, mx, my, cv::INTER_NEAREST, cv::BORDER_WRAP);
+  for (int i = 0; i < h; ++i)
+    for (int j = 0; j < w; ++j) {
+      ASSERT_EQ(got_gray.at<float>(i, j), want_gray.at<float>(i, j)) << i << "," << j;
+      ASSERT_EQ(got_seen.at<std::uint8_t>(i, j), want_seen.at<std::uint8_t>(i, j)) << i << "," << j;
+    }
+}
+
 }  // namespace
 }  // namespace panohead::perception
