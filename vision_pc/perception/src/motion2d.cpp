@@ -17,16 +17,21 @@ namespace {
 
 constexpr int kMaxRow = 8192;  // longest image row (stack buffer of the normal-equation sums)
 
-// Σ a·b with 8 independent partial sums, so the compiler vectorises it without reassociating.
-float dot(const float* a, const float* b, std::size_t n) {
-  float acc[8] = {};
+// out[m] = Σ a·b[m] for N arrays b[m] in one pass over a, each with 8 independent partial sums
+// (so the compiler vectorises it without reassociating), the tail, then the partial sums in order.
+template <int N>
+void dots(const float* __restrict a, const std::array<const float*, N>& b, std::size_t n, float* out) {
+  float acc[N][8] = {};
   std::size_t t = 0;
   for (; t + 8 <= n; t += 8)
-    for (int l = 0; l < 8; ++l) acc[l] += a[t + l] * b[t + l];
-  float sum = 0.f;
-  for (; t < n; ++t) sum += a[t] * b[t];
-  for (float v : acc) sum += v;
-  return sum;
+    for (int m = 0; m < N; ++m)
+      for (int l = 0; l < 8; ++l) acc[m][l] += a[t + l] * b[static_cast<std::size_t>(m)][t + l];
+  for (int m = 0; m < N; ++m) {
+    float sum = 0.f;
+    for (std::size_t u = t; u < n; ++u) sum += a[u] * b[static_cast<std::size_t>(m)][u];
+    for (float v : acc[m]) sum += v;
+    out[m] = sum;
+  }
 }
 
 // Warp maps for the affine part at one level: map(p) = p + u(p).
@@ -149,6 +154,10 @@ Motion2dResult estimate_dominant_motion(const cv::Mat& prev, const cv::Mat& cur,
       all_inside.setTo(1);
     }
     const int stride = l == 0 ? 2 : 1;  // the finest level has pixels to spare: sample a quincunx half
+    // The normalised column of each pixel, as the Jacobian below takes it (one division per column
+    // of the level, not per pixel and iteration).
+    std::vector<float> dxn_of(static_cast<std::size_t>(C.cols));
+    for (int x = 0; x < C.cols; ++x) dxn_of[static_cast<std::size_t>(x)] = static_cast<float>((x - cx) / s);
     for (int it = 0; it < iters; ++it) {
       affine_maps(m, C.size(), cx, cy, mapx, mapy);
       if (config.wrap_x) {
@@ -207,7 +216,7 @@ Motion2dResult estimate_dominant_motion(const cv::Mat& prev, const cv::Mat& cur,
           const double q = rr * rr * inv_cut2;
           if (q >= 1.0) continue;
           ++n_inlier;
-          const auto dxn = static_cast<float>((x - cx) / s);
+          const float dxn = dxn_of[static_cast<std::size_t>(x)];
           const float fx = g1 * ggx[x], fy = g1 * ggy[x];
           jac[0][k] = fx;
           jac[1][k] = fx * dxn;
@@ -222,12 +231,24 @@ Motion2dResult estimate_dominant_motion(const cv::Mat& prev, const cv::Mat& cur,
           ++k;
         }
         if (k == 0) continue;
+        // Column a of A's lower triangle and b[a] are the 9 − a dot products of the weighted
+        // column a with the residual and columns a..7, computed four at a time in one pass.
         for (int a = 0; a < 8; ++a) {
           const float* ja = jac[static_cast<std::size_t>(a)].data();
           float wa[kMaxRow];
           for (std::size_t t = 0; t < k; ++t) wa[t] = wts[t] * ja[t];
-          b[a] += dot(wa, res.data(), k);
-          for (int c = a; c < 8; ++c) A(c, a) += dot(wa, jac[static_cast<std::size_t>(c)].data(), k);
+          std::array<const float*, 9> with{};
+          with[0] = res.data();
+          for (int c = a; c < 8; ++c) with[static_cast<std::size_t>(c - a + 1)] = jac[static_cast<std::size_t>(c)].data();
+          const int count = 9 - a;
+          float sums[9];
+          int q = 0;
+          for (; q + 4 <= count; q += 4)
+            dots<4>(wa, {with[static_cast<std::size_t>(q)], with[static_cast<std::size_t>(q + 1)], with[static_cast<std::size_t>(q + 2)],
+                         with[static_cast<std::size_t>(q + 3)]}, k, sums + q);
+          for (; q < count; ++q) dots<1>(wa, {with[static_cast<std::size_t>(q)]}, k, sums + q);
+          b[a] += sums[0];
+          for (int c = a; c < 8; ++c) A(c, a) += sums[c - a + 1];
         }
       }
       if (n_inlier < 64) {

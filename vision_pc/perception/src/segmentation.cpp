@@ -68,6 +68,23 @@ OutlineSums outline_sums(const cv::Mat& labels, int n, const cv::Mat& select, co
   return s;
 }
 
+// Whether any of the n bytes is set (an OR over the row: vectorised, no early exit).
+[[gnu::noinline]] bool any_set(const std::uint8_t* __restrict p, int n) {
+  std::uint8_t any = 0;
+  for (int j = 0; j < n; ++j) any |= p[j];
+  return any != 0;
+}
+
+// moving[j] = 255 where the region mask is set and the stored sample equals frame t within lim
+// (NaN: not); branch-free on restrict pointers, so GCC vectorises it.
+[[gnu::noinline]] void mark_copies(const float* __restrict cur, const float* __restrict stored, const std::uint8_t* __restrict region,
+                                   std::uint8_t* __restrict moving, int n, float lim) {
+  for (int j = 0; j < n; ++j) {
+    const bool copy = (region[j] != 0) & (std::fabs(stored[j] - cur[j]) <= lim);
+    moving[j] = copy ? 255 : moving[j];
+  }
+}
+
 struct Accum {
   double n = 0, sum_cos = 0, sum_sin = 0, sum_row = 0, solid = 0, score = 0;
   cv::Vec3d sum_bgr{}, sum_bgr2{};
@@ -193,6 +210,7 @@ MotionSegmenter::MotionSegmenter(PanoramaSpec spec, cv::Mat valid, SegmentationC
   config_.history_frames = std::clamp(config_.history_frames, 1, 15);
   config_.min_history = std::clamp(config_.min_history, 1, config_.history_frames);
   sorting_network_ = batcher_network(config_.history_frames);
+  everywhere_ = cv::Mat(valid_.size(), CV_8UC1, cv::Scalar(1));
 }
 
 void MotionSegmenter::reset() {
@@ -211,11 +229,16 @@ constexpr float kUnseen = std::numeric_limits<float>::quiet_NaN();
 cv::Mat edge_magnitude(const cv::Mat& img) {
   // cv::patchNaNs, not setTo(0, z != z): OpenCV's compare never matches NaN, so that mask was
   // empty and a NaN's Sobel poisoned every outline sum it touched (the region was never a ghost).
-  cv::Mat z = img.clone(), gx, gy, out;
-  cv::patchNaNs(z, 0.0);
-  wrap_sobel(z, gx, 1, 0, true);
-  wrap_sobel(z, gy, 0, 1, true);
-  cv::magnitude(gx, gy, out);
+  // wrap_sobel's padded copy made once for both gradients (and patched there, not in a clone), and
+  // the magnitude taken on the gradients' inner columns in place of two cropped copies.
+  constexpr int kPad = 2;
+  cv::Mat padded, gx, gy, out;
+  cv::copyMakeBorder(img, padded, 0, 0, kPad, kPad, cv::BORDER_WRAP);
+  cv::patchNaNs(padded, 0.0);
+  cv::Sobel(padded, gx, CV_32F, 1, 0, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
+  cv::Sobel(padded, gy, CV_32F, 0, 1, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
+  const cv::Rect inner(kPad, 0, img.cols, img.rows);
+  cv::magnitude(gx(inner), gy(inner), out);
   return out;
 }
 
@@ -265,9 +288,14 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
       v[j] = seen ? 255 : 0;
     }
   }
-  cv::Mat warped, warped_valid;
-  cv::remap(prev_filled, warped, ex, ey, cv::INTER_LINEAR, cv::BORDER_WRAP);
-  cv::remap(prev_valid, warped_valid, ex, ey, cv::INTER_NEAREST, cv::BORDER_WRAP);
+  // cv::remap(INTER_LINEAR) of the image and cv::remap(INTER_NEAREST) of its mask, both
+  // BORDER_WRAP (rows wrap too: the mask is cleared where the map leaves the rows, below, but the
+  // fit's pyramid still reads those samples), in one pass with the map decoded once.
+  cv::Mat warped, warped_valid, ego_xy, ego_frac, ego_near, ego_no_frac;
+  cv::convertMaps(ex, ey, ego_xy, ego_frac, CV_16SC2, false);
+  cv::convertMaps(ex, ey, ego_near, ego_no_frac, CV_16SC2, true);
+  carry_stack_frames({&prev_filled, 1}, {&warped, 1}, {&prev_valid, 1}, {&warped_valid, 1}, ego_xy, ego_frac, ego_near,
+                     everywhere_, 1.f, 0.f);
   {
     const auto last = static_cast<float>(ey.rows - 1);
     for (int i = 0; i < ey.rows; ++i) {
@@ -420,18 +448,15 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
       std::fill(median_n_all_.begin(), median_n_all_.end(), 0);
       // The network moved values into every slot on the previous row: reset the unused ones.
       std::fill(median_still_.begin() + static_cast<std::ptrdiff_t>(stack_.size() * w), median_still_.end(), kInf);
-      std::fill(median_all_.begin() + static_cast<std::ptrdiff_t>(stack_.size() * w), median_all_.end(), kInf);
       for (std::size_t k = 0; k < stack_.size(); ++k) {
         const float* v = stack_[k].gray.ptr<float>(i);
         const std::uint8_t* moving = stack_[k].moving.ptr<std::uint8_t>(i);
         float* still_row = median_still_.data() + k * w;
-        float* all_row = median_all_.data() + k * w;
-        // Two branch-free loops through local pointers: GCC vectorises these, not the fused one.
+        // Branch-free loops through local pointers: GCC vectorises these, not a fused one. The
+        // all-samples rows are filled below, only if a pixel of the row reads them.
         for (std::size_t j = 0; j < w; ++j) {
           const float x = v[j];
-          const bool seen = x == x;  // NaN = unseen
-          all_row[j] = seen ? x : kInf;
-          n_all[j] += seen ? 1 : 0;
+          n_all[j] += x == x ? 1 : 0;  // NaN = unseen
         }
         for (std::size_t j = 0; j < w; ++j) {
           const float x = v[j];
@@ -452,6 +477,17 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
         if (!(c[j] == c[j])) continue;
         if (median_n_still_[j] >= need) read_still = true;
         else if (median_n_all_[j] >= need && !bootstrap && !held_usable(j)) read_all = true;
+      }
+      if (read_all) {
+        std::fill(median_all_.begin() + static_cast<std::ptrdiff_t>(stack_.size() * w), median_all_.end(), kInf);
+        for (std::size_t k = 0; k < stack_.size(); ++k) {
+          const float* v = stack_[k].gray.ptr<float>(i);
+          float* all_row = median_all_.data() + k * w;
+          for (std::size_t j = 0; j < w; ++j) {
+            const float x = v[j];
+            all_row[j] = x == x ? x : kInf;
+          }
+        }
       }
       for (float* buf : {read_still ? median_still_.data() : nullptr, read_all ? median_all_.data() : nullptr}) {
         if (!buf) continue;
@@ -597,15 +633,12 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   // mover by chance is lost too; the mover is not detectable against it there anyway).
   {
     const auto lim = static_cast<float>(config_.threshold * noise_sigma);
-    for (auto& entry : stack_)
-      for (int i = 0; i < seen_gray.rows; ++i) {
-        const float* c = seen_gray.ptr<float>(i);
-        const float* v = entry.gray.ptr<float>(i);
-        const std::uint8_t* sm = stored_mask.ptr<std::uint8_t>(i);
-        std::uint8_t* mv = entry.moving.ptr<std::uint8_t>(i);
-        for (int j = 0; j < seen_gray.cols; ++j)
-          if (sm[j] && std::fabs(v[j] - c[j]) <= lim) mv[j] = 255;
-      }
+    for (int i = 0; i < seen_gray.rows; ++i) {
+      const std::uint8_t* sm = stored_mask.ptr<std::uint8_t>(i);
+      if (!any_set(sm, seen_gray.cols)) continue;  // most rows hold no region
+      for (auto& entry : stack_)
+        mark_copies(seen_gray.ptr<float>(i), entry.gray.ptr<float>(i), sm, entry.moving.ptr<std::uint8_t>(i), seen_gray.cols, lim);
+    }
   }
   if (!stopped.empty()) cv::bitwise_or(stored_mask, stopped, stored_mask);
   // Fused ghosts leave the output but are not absorbed: on a mover whose interior repeats with its

@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+
+#include "panohead/perception/segmentation.hpp"
 
 namespace panohead::perception {
 namespace {
@@ -38,6 +41,28 @@ TEST(WrapOps, GradientEnergyOfNonIntegerImagesIsWithinRounding) {
   for (int i = 0; i < img.rows; ++i)
     for (int j = 0; j < img.cols; ++j)
       ASSERT_NEAR(got.at<float>(i, j), want.at<float>(i, j), 1e-5 * (1.0 + want.at<float>(i, j))) << i << "," << j;
+}
+
+TEST(WrapOps, EdgeMagnitudeEqualsTwoWrappedSobelsOfTheZeroPatchedImageBitForBit) {
+  // edge_magnitude pads once for both gradients and patches NaN in the padded copy: the same
+  // numbers as the clone, cv::patchNaNs, two wrap_sobel and cv::magnitude it replaced, on a
+  // non-integer image (a median background) with NaN (unseen) samples, at the seam too.
+  cv::Mat img(31, 53, CV_32FC1);
+  cv::RNG rng(23);
+  rng.fill(img, cv::RNG::UNIFORM, 0.0, 255.0);
+  for (int k = 0; k < 40; ++k) img.at<float>(rng.uniform(0, img.rows), rng.uniform(0, img.cols)) = std::numeric_limits<float>::quiet_NaN();
+  img.col(0).setTo(std::numeric_limits<float>::quiet_NaN());
+  img.at<float>(4, img.cols - 1) = std::numeric_limits<float>::quiet_NaN();
+  cv::Mat zeroed = img.clone(), gx, gy, want;
+  cv::patchNaNs(zeroed, 0.0);
+  wrap_sobel(zeroed, gx, 1, 0, true);
+  wrap_sobel(zeroed, gy, 0, 1, true);
+  cv::magnitude(gx, gy, want);
+  const cv::Mat got = edge_magnitude(img);
+  ASSERT_EQ(got.type(), CV_32FC1);
+  ASSERT_EQ(got.size(), img.size());
+  for (int i = 0; i < img.rows; ++i)
+    for (int j = 0; j < img.cols; ++j) ASSERT_EQ(got.at<float>(i, j), want.at<float>(i, j)) << i << "," << j;
 }
 
 }  // namespace

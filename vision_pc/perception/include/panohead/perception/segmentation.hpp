@@ -150,6 +150,7 @@ class MotionSegmenter {
   std::vector<float> median_still_, median_all_;  // per-row scratch of the background median
   std::vector<int> median_n_still_, median_n_all_;
   std::vector<cv::Mat> carry_gray_, carry_mask_;  // the stack's previous buffers, reused by the next carry
+  cv::Mat everywhere_;  // CV_8UC1, all set: a carry that samples every pixel, as cv::remap does
 };
 
 // OpenCV MOG2 on the same panoramas, with the same clean-up and region extraction: the baseline.
