@@ -70,6 +70,8 @@ PanoramaMap build_panorama_map(const PanoramaSpec& spec, const RayToPixel& ray_t
     return static_cast<std::int64_t>(xy[1]) * full_size.width + xy[0];
   };
   std::sort(m.block_order.begin(), m.block_order.end(), [&](std::int32_t a, std::int32_t b) { return key(a) < key(b); });
+  m.block_xy_in_order.reserve(m.block_order.size());
+  for (const std::int32_t k : m.block_order) m.block_xy_in_order.push_back(m.block_xy.at<cv::Vec2i>(k / spec.width_px, k % spec.width_px));
   return m;
 }
 
@@ -81,10 +83,10 @@ void block_average(const cv::Mat& src, const PanoramaMap& map, cv::Mat& panorama
   panorama.create(map.spec.height_px, map.spec.width_px, CV_MAKETYPE(CV_8U, kChannels));
   panorama.setTo(cv::Scalar::all(0));  // unseen pixels
   const std::size_t step = src.step[0];
-  const auto* xy = map.block_xy.ptr<cv::Vec2i>(0);
+  const cv::Vec2i* xy = map.block_xy_in_order.data();
   auto* out = panorama.ptr<std::uint8_t>(0);
-  const auto block_start = [&](std::int32_t k) {
-    return src.ptr<std::uint8_t>(xy[k][1]) + static_cast<std::size_t>(xy[k][0]) * kChannels;
+  const auto block_start = [&](std::size_t b) {
+    return src.ptr<std::uint8_t>(xy[b][1]) + static_cast<std::size_t>(xy[b][0]) * kChannels;
   };
   // The blocks are in frame order, but the frame (15 MB) is not in cache and each block starts
   // kBlock rows at once: the loop waited on those loads most of its time (perf). Fetch the rows of
@@ -93,11 +95,11 @@ void block_average(const cv::Mat& src, const PanoramaMap& map, cv::Mat& panorama
   const std::size_t n_blocks = map.block_order.size();
   for (std::size_t b = 0; b < n_blocks; ++b) {
     if (b + kPrefetchAhead < n_blocks) {
-      const std::uint8_t* ahead = block_start(map.block_order[b + kPrefetchAhead]);
+      const std::uint8_t* ahead = block_start(b + kPrefetchAhead);
       for (int r = 0; r < kBlock; ++r) __builtin_prefetch(ahead + static_cast<std::size_t>(r) * step);
     }
     const std::int32_t k = map.block_order[b];
-    const std::uint8_t* p = block_start(k);
+    const std::uint8_t* p = block_start(b);
     int sum[kChannels] = {};
     for (int r = 0; r < kBlock; ++r, p += step)
       for (int q = 0; q < kBlock * kChannels; ++q) sum[q % kChannels] += p[q];
@@ -120,7 +122,8 @@ bool block_average_at_level(const cv::Mat& src, const PanoramaMap& map, cv::Mat&
 }  // namespace
 
 void unwarp(const cv::Mat& omni_full, const PanoramaMap& map, cv::Mat& panorama) {
-  if (map.spec.level >= 1 && omni_full.size() == map.full_size && !map.block_xy.empty()) {
+  if (map.spec.level >= 1 && omni_full.size() == map.full_size && map.block_xy_in_order.size() == map.block_order.size() &&
+      !map.block_xy.empty()) {
     if (omni_full.type() == CV_8UC3 && block_average_at_level<3>(omni_full, map, panorama)) return;
     if (omni_full.type() == CV_8UC1 && block_average_at_level<1>(omni_full, map, panorama)) return;
   }

@@ -48,6 +48,9 @@ struct PanoramaMap {
   // The seen panorama pixels (row-major index) ordered by their block's position in the frame, so
   // the unwarp reads the frame top to bottom once instead of jumping along the mirror's circles.
   std::vector<std::int32_t> block_order;
+  // block_xy of those pixels in that order: read sequentially, not looked up at each pixel's place
+  // in the panorama (a cache miss per block ahead of the prefetch, perf).
+  std::vector<cv::Vec2i> block_xy_in_order;
 };
 
 PanoramaMap build_panorama_map(const PanoramaSpec& spec, const RayToPixel& ray_to_pixel, cv::Size full_size);
