@@ -258,11 +258,15 @@ void apply_remembered_heights(std::unordered_map<int, RememberedExtent>& memory,
     if (d.height_m) {
       // Both edges seen. Shorter than remembered with its top where it was: the bottom edge is that
       // of something in front (furniture), not the object's; else this is the extent to remember.
+      // Only an extent that stood on the floor is remembered: one whose bottom edge was above it
+      // (an arm, hil.eval case 3) changes its height as it moves (swung toward the cameras, an arm
+      // is shorter with its top, the shoulder, in place), which says nothing about an occluder.
       const bool bottom_hidden = h != memory.end() && d.top_z_m && hidden.height_share > 0.0 &&
                                  *d.height_m < (1.0 - hidden.height_share) * h->second.height_m &&
                                  std::fabs(*d.top_z_m + rig_origin_z_m - h->second.top_z_m) <= hidden.top_tolerance_m;
       if (!bottom_hidden) {
-        memory[t.id] = {*d.height_m, d.top_z_m.value_or(0.0) + rig_origin_z_m};
+        if (d.stands) memory[t.id] = {*d.height_m, d.top_z_m.value_or(0.0) + rig_origin_z_m};
+        else memory.erase(t.id);
         continue;
       }
     }
@@ -367,6 +371,7 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
                             bottom_hidden_by_occluder(o, bgr1, bgr3, mask1);
       if (n_full > 0 && !occluded) {
         o.height_m = height_sum / n_full;
+        o.stands = !floor_z || bottom_sum / n_full <= *floor_z + kFloorContactM;
         o.point_m = r_base_rig.transpose() * Eigen::Vector3d(x_b.x(), x_b.y(), centre_sum / n_full);
       } else if (n_top > 0 && (bottom_cut_everywhere || occluded) && floor_z) {
         // Floor prior: the field of view cuts the bottom in every camera (a near person's feet), or an

@@ -198,6 +198,7 @@ TEST(PipelineDirection, BottomCutObjectTakesItsCentreFromTheRememberedHeight) {
   seen.point_m = Eigen::Vector3d(2.0, 0.0, -0.3);
   seen.top_z_m = 0.55;
   seen.height_m = 1.7;
+  seen.stands = true;
   whole.detections = {seen};
   pp::Track t;
   t.id = 4;
@@ -240,6 +241,7 @@ TEST(PipelineDirection, HiddenBottomTakesItsCentreFromTheRememberedHeight) {
     pp::StereoObject o;
     o.top_z_m = top_z_m;
     o.height_m = height_m;
+    o.stands = true;  // as refine() says of its visible extent: the bottom edge at the floor
     o.point_m = Eigen::Vector3d(3.0, -1.0, top_z_m - 0.5 * height_m);  // the visible part's extent centre
     r.detections = {o};
     r.tracks = {t};
@@ -262,10 +264,44 @@ TEST(PipelineDirection, HiddenBottomTakesItsCentreFromTheRememberedHeight) {
   pp::FrameResult r;
   pp::StereoObject o;
   o.top_z_m = 0.3, o.height_m = 1.65, o.point_m = Eigen::Vector3d(3.0, -1.0, 0.3 - 0.825);
+  o.stands = true;
   r.detections = {o};
   r.tracks = {t};
   pp::apply_remembered_heights(memory, r, Eigen::Matrix3d::Identity(), 0.1, f2, off);
   r.detections[0].height_m = 0.85, r.detections[0].point_m.z() = 0.3 - 0.425;
   pp::apply_remembered_heights(memory, r, Eigen::Matrix3d::Identity(), 0.1, f2, off);
   EXPECT_NEAR(r.detections[0].point_m.z(), 0.3 - 0.425, 1e-12);
+}
+
+TEST(PipelineDirection, AnExtentAboveTheFloorIsNotRememberedSoAShorterOneIsMeasured) {
+  // hil.eval case 3: an arm seen whole hanging (0.55 m, its bottom edge above the floor), then
+  // swung toward the cameras — shorter, its top (the shoulder) in place. Nothing hides its bottom:
+  // the remembered-height rule would put its centre 0.1 m too low (3° at 1.5 m).
+  const Eigen::Vector3d f2(0, 0, 0.07);
+  const pp::HiddenBottomRule hidden{.height_share = 0.25, .top_tolerance_m = 0.1};
+  std::unordered_map<int, pp::RememberedExtent> memory;
+  pp::Track t;
+  t.id = 3;
+  t.observation = 0;
+  auto frame = [&](double top_z_m, double height_m, bool stands) {
+    pp::FrameResult r;
+    pp::StereoObject o;
+    o.top_z_m = top_z_m;
+    o.height_m = height_m;
+    o.stands = stands;
+    o.point_m = Eigen::Vector3d(1.5, 0.8, top_z_m - 0.5 * height_m);
+    r.detections = {o};
+    r.tracks = {t};
+    pp::apply_remembered_heights(memory, r, Eigen::Matrix3d::Identity(), 0.1, f2, hidden);
+    return r.detections[0].point_m.z();
+  };
+  EXPECT_NEAR(frame(0.05, 0.55, false), 0.05 - 0.275, 1e-12) << "seen whole";
+  EXPECT_EQ(memory.count(3), 0u) << "above the floor: not remembered";
+  EXPECT_NEAR(frame(0.06, 0.30, false), 0.06 - 0.15, 1e-12) << "shorter, top in place: measured";
+  // The same track standing (a person stepping onto the floor in view) is remembered again; an
+  // extent of it above the floor later forgets it.
+  EXPECT_NEAR(frame(0.30, 1.65, true), 0.30 - 0.825, 1e-12);
+  EXPECT_EQ(memory.count(3), 1u);
+  EXPECT_NEAR(frame(0.30, 1.60, false), 0.30 - 0.80, 1e-12);
+  EXPECT_EQ(memory.count(3), 0u);
 }

@@ -100,6 +100,7 @@ struct StereoObject {
   Eigen::Vector3d point_m = Eigen::Vector3d::Zero();  // the reported point (rig frame)
   std::optional<double> top_z_m;                  // base-axes z (about the rig origin) of its top edge, when seen
   std::optional<double> height_m;                 // its vertical extent, when both edges are seen
+  bool stands = false;                            // both edges seen, the bottom one at the floor (or no floor known)
   bool refined = false;                           // depth from the full-resolution correlation
   double zncc = 0.0;                              // its correlation peak (0 when not refined)
   double motion_score = 0.0;                      // mean normalised residual of the two regions
