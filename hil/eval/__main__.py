@@ -14,7 +14,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from .metrics import Score, percentile, score_sequence
+from .metrics import REFERENCES, Score, percentile, score_sequence
 
 REPO = Path(__file__).resolve().parents[2]
 FP_SCENARIOS = ("head_moves_static_scene", "lighting_change", "head_and_person_move")
@@ -47,7 +47,8 @@ def row(name: str, s: Score) -> dict:
          "precision": s.precision, "recall": s.recall, "f1": s.f1,
          "az_med_deg": percentile(s.az_err_deg, 50), "az_p95_deg": percentile(s.az_err_deg, 95),
          "el_med_deg": percentile(s.el_err_deg, 50), "el_p95_deg": percentile(s.el_err_deg, 95),
-         "attention": s.attention, "fp_frames_per_100": s.fp_per_100}
+         "attention": s.attention, "fp_frames_per_100": s.fp_per_100,
+         "positives": s.positives, "hidden_centre": s.hidden_centre, "f1_ceiling": s.f1_ceiling}
     for k, v in s.depth_rel.items():
         d[f"depth_rel_med {k}"] = percentile(v, 50)
         d[f"depth_rel_p95 {k}"] = percentile(v, 95)
@@ -83,6 +84,12 @@ def print_table(rows: list[tuple[dict, dict]]) -> None:
               f"| {fmt(ours['depth_rel_med >3 m'], '.3f')} / {fmt(ours['depth_rel_p95 >3 m'], '.3f')} "
               f"| {fmt(ours['attention'])} / {fmt(mog['attention'])} "
               f"| {fmt(ours['fp_frames_per_100'], '.1f')} / {fmt(mog['fp_frames_per_100'], '.1f')} |")
+    for ours, mog in rows:
+        s = ours if ours["positives"] else mog
+        if s["hidden_centre"]:
+            print(f"{s['scenario']}: {s['hidden_centre']} of {s['positives']} positives have the centroid of their "
+                  f"visible part beyond the match angle from their centre (nothing seen there): F1 <= "
+                  f"{fmt(s['f1_ceiling'])} for a detector of what is seen (--reference seen matches either)")
 
 
 def main(argv=None) -> int:
@@ -97,6 +104,9 @@ def main(argv=None) -> int:
     ap.add_argument("--json", default=None, help="also write the rows as JSON here")
     ap.add_argument("--only", choices=("ours", "mog2"), default=None,
                     help="run one segmenter only (the other's columns print as '-'; for iterating)")
+    ap.add_argument("--reference", choices=REFERENCES, default="centre",
+                    help="a detection matches an object within 3 deg of its centre, or (seen) of its centre or "
+                         "the centroid of its visible part (spools rendered before the visible part: centre only)")
     ap.add_argument("--dump", default=None, metavar="DIR",
                     help="write per-frame scoring (matches, rule group, target, attention verdict) to DIR/<scenario>.<segmenter>.frames.jsonl")
     a = ap.parse_args(argv)
@@ -125,7 +135,8 @@ def main(argv=None) -> int:
             for label, segmenter in (("ours", "ego-motion"), ("mog2", "mog2")):
                 if a.only in (None, label):
                     scores[label] = score_sequence(run_detect(a.vision_pc, a.calib, spool, segmenter,
-                                                              work / f"{name}.{label}.jsonl", a.config), gts)
+                                                              work / f"{name}.{label}.jsonl", a.config), gts,
+                                                     reference=a.reference)
         except (RuntimeError, OSError, json.JSONDecodeError) as e:
             print(f"hil.eval: {e}", file=sys.stderr)
             return 2

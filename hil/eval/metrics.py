@@ -5,6 +5,13 @@ between their directions seen from F2 is <= match_deg (3 deg); matching is one-t
 Positives are the ground-truth objects that are moving (moved during the frame interval ending at the
 frame, docs/render.md) and visible in both cameras (at least min_pixels mask pixels in each).
 Unmatched detections are false positives.
+
+The object's direction is its centre (the ground truth's azimuth/elevation). Where part of it is
+hidden or foreshortened (an arm raised behind the torso), the centroid of what the cameras see (the
+ground truth's `visible`, docs/render.md) can lie more than match_deg away: no detection of what is
+seen can match such a positive. Score.hidden_centre counts them; reference="seen" matches a
+detection within match_deg of either the centre or the visible centroid (errors are still measured
+against the centre).
 """
 from __future__ import annotations
 
@@ -32,9 +39,27 @@ def positives(gt: dict, min_pixels: int) -> list[dict]:
     return out
 
 
-def match(dets: list[dict], gts: list[dict], match_rad: float) -> list[tuple[int, int, float]]:
-    pairs = sorted((angle_between(d["azimuth_rad"], d["elevation_rad"], g["azimuth_rad"], g["elevation_rad"]), i, j)
-                   for i, d in enumerate(dets) for j, g in enumerate(gts))
+REFERENCES = ("centre", "seen")
+
+
+def reference_angle(d: dict, g: dict, reference: str = "centre") -> float:
+    """Angle from a detection to a ground-truth object: to its centre, or (reference "seen") to the
+    nearer of its centre and the centroid of its visible part."""
+    a = angle_between(d["azimuth_rad"], d["elevation_rad"], g["azimuth_rad"], g["elevation_rad"])
+    v = g.get("visible")
+    if reference == "seen" and v:
+        a = min(a, angle_between(d["azimuth_rad"], d["elevation_rad"], v["azimuth_rad"], v["elevation_rad"]))
+    return a
+
+
+def centre_hidden(g: dict, match_rad: float) -> bool:
+    """The centroid of what the cameras see of g lies beyond match_rad from its centre."""
+    v = g.get("visible")
+    return bool(v) and angle_between(v["azimuth_rad"], v["elevation_rad"], g["azimuth_rad"], g["elevation_rad"]) > match_rad
+
+
+def match(dets: list[dict], gts: list[dict], match_rad: float, reference: str = "centre") -> list[tuple[int, int, float]]:
+    pairs = sorted((reference_angle(d, g, reference), i, j) for i, d in enumerate(dets) for j, g in enumerate(gts))
     used_d, used_g, out = set(), set(), []
     for ang, i, j in pairs:
         if ang > match_rad or i in used_d or j in used_g:
@@ -75,6 +100,8 @@ class Score:
     depth_rel: dict = field(default_factory=lambda: {"<1 m": [], "1-3 m": [], ">3 m": []})
     attention_ok: int = 0
     attention_n: int = 0
+    positives: int = 0
+    hidden_centre: int = 0   # positives whose visible part's centroid is beyond match_deg of their centre
     log: list = field(default_factory=list)  # one dict per scored frame (see frame_log)
 
     @property
@@ -94,6 +121,15 @@ class Score:
         return 2 * p * r / (p + r) if p + r else 0.0
 
     @property
+    def f1_ceiling(self) -> float | None:
+        """Best F1 of a detector that reports what it sees, under the centre reference: every other
+        positive found, no false positive."""
+        if not self.positives:
+            return None
+        r = (self.positives - self.hidden_centre) / self.positives
+        return 2 * r / (1 + r) if r else 0.0
+
+    @property
     def fp_per_100(self) -> float:
         return 100.0 * self.fp_frames / self.frames if self.frames else 0.0
 
@@ -106,7 +142,8 @@ def depth_bucket(d: float) -> str:
     return "<1 m" if d < 1.0 else ("1-3 m" if d <= 3.0 else ">3 m")
 
 
-def attention_failure(target_obj: dict | None, group_objs: list[dict], dets: list[dict], match_rad: float) -> str:
+def attention_failure(target_obj: dict | None, group_objs: list[dict], dets: list[dict], match_rad: float,
+                      reference: str = "centre") -> str:
     """Why a scored frame's attention is wrong, split by owner:
     'seg-miss'   a group member was not detected (moving) at all: attention could not choose it;
     'seg-fp'     the target is a detection that matches no rule-group member and there is no group
@@ -114,7 +151,7 @@ def attention_failure(target_obj: dict | None, group_objs: list[dict], dets: lis
     'logic'      a group member was detected, but the target is null or another object;
     'ok'         the target is within match_rad of a group member (or null with no group)."""
     def near(o, g):
-        return angle_between(o["azimuth_rad"], o["elevation_rad"], g["azimuth_rad"], g["elevation_rad"]) <= match_rad
+        return reference_angle(o, g, reference) <= match_rad
     if not group_objs:
         return "ok" if target_obj is None else "seg-fp"
     if target_obj is not None and any(near(target_obj, g) for g in group_objs):
@@ -124,8 +161,10 @@ def attention_failure(target_obj: dict | None, group_objs: list[dict], dets: lis
 
 
 def score_sequence(records: list[dict], gts: dict[str, dict], match_deg: float = 3.0, min_pixels: int = 200,
-                   margin_m: float = 0.3, transient_s: float = 0.5) -> Score:
+                   margin_m: float = 0.3, transient_s: float = 0.5, reference: str = "centre") -> Score:
     """records: detect's JSON lines in order; gts: frame name -> ground-truth JSON."""
+    if reference not in REFERENCES:
+        raise ValueError(f"reference must be one of {REFERENCES}, not {reference!r}")
     s = Score()
     match_rad = math.radians(match_deg)
     last_group: set[int] | None = None
@@ -137,7 +176,9 @@ def score_sequence(records: list[dict], gts: dict[str, dict], match_deg: float =
         s.frames += 1
         dets = [o for o in rec["objects"] if o["moving"]]
         gts_pos = positives(gt, min_pixels)
-        m = match(dets, gts_pos, match_rad)
+        m = match(dets, gts_pos, match_rad, reference)
+        s.positives += len(gts_pos)
+        s.hidden_centre += sum(centre_hidden(g, match_rad) for g in gts_pos)
         s.tp += len(m)
         fp = len(dets) - len(m)
         s.fp += fp
@@ -166,6 +207,6 @@ def score_sequence(records: list[dict], gts: dict[str, dict], match_deg: float =
         target = rec.get("target")
         obj = None if target is None else next((o for o in rec["objects"] if o["id"] == target), None)
         cands = [g for g in gt["objects"] if g["id"] in group]
-        entry["attention"] = attention_failure(obj, cands, dets, match_rad)
+        entry["attention"] = attention_failure(obj, cands, dets, match_rad, reference)
         s.attention_ok += entry["attention"] == "ok"
     return s

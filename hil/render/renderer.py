@@ -79,6 +79,22 @@ def azimuth_elevation_depth(rig: Rig, p_rig: np.ndarray) -> tuple[float, float, 
     return math.atan2(p_rig[1], p_rig[0]), math.atan2(p_rig[2] - rig.h_m, depth), depth
 
 
+def visible_part(rig: Rig, surface: dict, obj_id: int) -> dict | None:
+    """Centroid of the points of an object the two cameras see (their pixels' hit points, pooled):
+    where a detector of what is seen finds it. It differs from the object's centre when part of the
+    object is hidden (an arm raised behind the torso) or foreshortened. None when neither sees it."""
+    total, n = np.zeros(3), 0
+    for sums, counts in surface.values():
+        if obj_id < len(counts):
+            total += sums[obj_id]
+            n += int(counts[obj_id])
+    if n == 0:
+        return None
+    p = total / n
+    az, el, depth = azimuth_elevation_depth(rig, p)
+    return {"position_rig_m": p.tolist(), "azimuth_rad": az, "elevation_rad": el, "depth_m": depth}
+
+
 @dataclasses.dataclass
 class Frame:
     index: int
@@ -106,17 +122,25 @@ class StereoRenderer:
                            sc_effects.noise_sigma_dn if noise else 0.0, seed)
 
     def render_world(self, world: World, head: HeadPose, effects, seed: int,
-                     noise: bool = True) -> tuple[dict, dict]:
-        """Images and id masks of both cameras for one world state and head pose."""
+                     noise: bool = True, surface: dict | None = None) -> tuple[dict, dict]:
+        """Images and id masks of both cameras for one world state and head pose. With `surface`
+        (a dict), also the sums of the hit points of each object's pixels: surface[camera] =
+        (per-id (n, 3) sums of rig-frame points [m], per-id pixel counts)."""
         packed = pack_in_rig(world, self.rig, head)
         images, masks = {}, {}
         for i, cam in enumerate(CAMERAS):
             t = self.tables[cam]
-            rgb, ids, _ = native.render(packed, t.origins, t.dirs, t.kind,
-                                        self._post(cam, effects, seed * 2 + i, noise),
-                                        threads=self.threads)
+            rgb, ids, dist = native.render(packed, t.origins, t.dirs, t.kind,
+                                           self._post(cam, effects, seed * 2 + i, noise),
+                                           want_dist=surface is not None, threads=self.threads)
             images[cam] = rgb.reshape(t.height_px, t.width_px, 3)
             masks[cam] = ids.reshape(t.height_px, t.width_px)
+            if surface is not None:
+                sel = np.flatnonzero(ids)
+                p = t.origins[sel].astype(np.float64) + dist[sel, None].astype(np.float64) * t.dirs[sel]
+                n = int(ids.max()) + 1 if sel.size else 1
+                sums = np.stack([np.bincount(ids[sel], weights=p[:, k], minlength=n) for k in range(3)], axis=1)
+                surface[cam] = (sums, np.bincount(ids[sel], minlength=n))
         return images, masks
 
     def render_frame(self, sc: Scenario, index: int, head: HeadPose | None = None) -> Frame:
@@ -127,6 +151,7 @@ class StereoRenderer:
         world = sc.world_at(t)
         seed = (sc.seed * 1000003 + index) & 0x7FFFFFFF
         fx = sc.effects
+        surface: dict = {}
         if fx.motion_blur_samples > 1:
             # Average noise-free sub-exposures across the shutter, then add one frame of noise.
             acc = None
@@ -136,18 +161,19 @@ class StereoRenderer:
                                             fx, seed, noise=False)
                 acc = {c: imgs[c].astype(np.float32) for c in imgs} if acc is None else \
                     {c: acc[c] + imgs[c] for c in imgs}
-            _, masks = self.render_world(world, head, fx, seed, noise=False)
+            _, masks = self.render_world(world, head, fx, seed, noise=False, surface=surface)
             rng = np.random.default_rng(seed)
             images = {c: np.clip(acc[c] / fx.motion_blur_samples +
                                  rng.normal(0, fx.noise_sigma_dn, acc[c].shape) + 0.5, 0, 255).astype(np.uint8)
                       for c in acc}
         else:
-            images, masks = self.render_world(world, head, fx, seed)
+            images, masks = self.render_world(world, head, fx, seed, surface=surface)
         return Frame(index=index, stamp_s=t, head=head, images=images, masks=masks,
-                     objects=self.ground_truth(sc, world, head, masks),
+                     objects=self.ground_truth(sc, world, head, masks, surface),
                      scan=self.lms_scan(sc, world, head, index) if sc.lms.enabled else None)
 
-    def ground_truth(self, sc: Scenario, world: World, head: HeadPose, masks: dict) -> list[dict]:
+    def ground_truth(self, sc: Scenario, world: World, head: HeadPose, masks: dict,
+                     surface: dict | None = None) -> list[dict]:
         R_BR, t_BR = rig_in_base(self.rig, head)
         stats = {}
         for cam, m in masks.items():
@@ -175,6 +201,8 @@ class StereoRenderer:
                 entry["pixels"][OUT_NAMES[cam]] = {
                     "count": n, "centroid_u_px": float(su[o.id] / n) if n else None,
                     "centroid_v_px": float(sv[o.id] / n) if n else None}
+            if surface:
+                entry["visible"] = visible_part(self.rig, surface, o.id)
             out.append(entry)
         return out
 

@@ -68,3 +68,27 @@ def test_attention_verdicts_separate_segmentation_misses_from_logic_errors():
     still = {"a": gt("a", 0.0, [(1, False, 0, 0, 1.0)]), "b": gt("b", 1.0, [(1, False, 0, 0, 1.0)])}
     s = score_sequence([{"frame": f, "objects": [det(5, 30, 0, 2.0)], "target": 5} for f in ("a", "b")], still)
     assert [e["attention"] for e in s.log] == ["transient", "seg-fp"]
+
+
+def test_a_hidden_centre_is_counted_and_the_seen_reference_matches_the_visible_part():
+    # An arm raised behind the torso: centre at el -9.4, what the cameras see at el -5.6 (3.8 deg up).
+    g = gt("a", 0.0, [(21, True, 50, -9.4, 1.9)])
+    g["objects"][0]["visible"] = {"azimuth_rad": D(50), "elevation_rad": D(-5.6), "depth_m": 1.7}
+    whole = gt("b", 1.0, [(21, True, 50, -14.2, 1.65)])
+    whole["objects"][0]["visible"] = {"azimuth_rad": D(50), "elevation_rad": D(-13.0), "depth_m": 1.6}
+    gts = {"a": g, "b": whole}
+    recs = [{"frame": "a", "objects": [det(1, 50, -5.8, 1.7)], "target": 1},
+            {"frame": "b", "objects": [det(1, 50, -13.2, 1.6)], "target": 1}]
+    centre = score_sequence(recs, gts)
+    assert (centre.tp, centre.fp, centre.fn) == (1, 1, 1)
+    assert (centre.positives, centre.hidden_centre) == (2, 1)
+    assert abs(centre.f1_ceiling - 2 * 0.5 / 1.5) < 1e-12
+    seen = score_sequence(recs, gts, reference="seen")
+    assert (seen.tp, seen.fp, seen.fn) == (2, 0, 0)
+    # Errors stay measured against the centre.
+    assert abs(sorted(seen.el_err_deg)[-1] - 3.6) < 1e-9
+    # Ground truth without the visible part (older spools): centre only, nothing counted hidden.
+    for o in (g, whole):
+        del o["objects"][0]["visible"]
+    old = score_sequence(recs, gts, reference="seen")
+    assert (old.tp, old.hidden_centre, old.f1_ceiling) == (1, 0, 1.0)

@@ -184,3 +184,28 @@ def test_motion_blur_smears_only_movers(small):
         static = sharp.masks[cam] == 0                                   # room: only noise differs
         assert diff[ball].mean() > 10
         assert np.median(diff[static]) <= 4
+
+
+def test_visible_part_is_where_the_cameras_see_the_object(small):
+    """The ground truth's `visible` centroid (hit points of the object's pixels, both cameras) is
+    the object's own direction when all of it is in view, and away from its centre when part of it
+    is hidden: case 3's arm raised behind the torso (frame 1) shows only its shoulder end, 3.5 deg
+    above its centre from F2, while hanging (frame 0) its visible centroid is within 1.5 deg."""
+    sc = load_scenario(SCEN / "case3_two_people_taking_turns.yaml")
+
+    def arm(index):
+        f = small.render_frame(sc, index)
+        return next(o for o in f.objects if o["id"] == 21)
+
+    def gap_deg(o):
+        v = o["visible"]
+        return math.degrees(math.hypot((v["azimuth_rad"] - o["azimuth_rad"]) * math.cos(o["elevation_rad"]),
+                                       v["elevation_rad"] - o["elevation_rad"]))
+
+    hanging, raised = arm(0), arm(1)
+    assert gap_deg(hanging) < 1.5
+    assert gap_deg(raised) > 3.0
+    assert raised["visible"]["elevation_rad"] > raised["elevation_rad"]   # the shoulder end, above
+    # The points seen lie on the surface facing the cameras: nearer than the centre.
+    assert raised["visible"]["depth_m"] < raised["depth_m"]
+    assert hanging["visible"]["depth_m"] < hanging["depth_m"]
