@@ -48,7 +48,7 @@ def row(name: str, s: Score) -> dict:
          "az_med_deg": percentile(s.az_err_deg, 50), "az_p95_deg": percentile(s.az_err_deg, 95),
          "el_med_deg": percentile(s.el_err_deg, 50), "el_p95_deg": percentile(s.el_err_deg, 95),
          "attention": s.attention, "fp_frames_per_100": s.fp_per_100,
-         "positives": s.positives, "hidden_centre": s.hidden_centre, "f1_ceiling": s.f1_ceiling}
+         "positives": s.positives, "off_centre_seen": s.off_centre_seen, "f1_seen_centroid": s.f1_seen_centroid}
     for k, v in s.depth_rel.items():
         d[f"depth_rel_med {k}"] = percentile(v, 50)
         d[f"depth_rel_p95 {k}"] = percentile(v, 95)
@@ -86,10 +86,10 @@ def print_table(rows: list[tuple[dict, dict]]) -> None:
               f"| {fmt(ours['fp_frames_per_100'], '.1f')} / {fmt(mog['fp_frames_per_100'], '.1f')} |")
     for ours, mog in rows:
         s = ours if ours["positives"] else mog
-        if s["hidden_centre"]:
-            print(f"{s['scenario']}: {s['hidden_centre']} of {s['positives']} positives have the centroid of their "
-                  f"visible part beyond the match angle from their centre (nothing seen there): F1 <= "
-                  f"{fmt(s['f1_ceiling'])} for a detector of what is seen (--reference seen matches either)")
+        if s["off_centre_seen"]:
+            print(f"{s['scenario']}: the centroid of what is seen lies beyond the match angle from the centre in "
+                  f"{s['off_centre_seen']} of {s['positives']} positives (a detector reporting exactly that centroid: "
+                  f"F1 {fmt(s['f1_seen_centroid'])}; --reference seen also matches there)")
 
 
 def main(argv=None) -> int:

@@ -6,12 +6,14 @@ Positives are the ground-truth objects that are moving (moved during the frame i
 frame, docs/render.md) and visible in both cameras (at least min_pixels mask pixels in each).
 Unmatched detections are false positives.
 
-The object's direction is its centre (the ground truth's azimuth/elevation). Where part of it is
-hidden or foreshortened (an arm raised behind the torso), the centroid of what the cameras see (the
-ground truth's `visible`, docs/render.md) can lie more than match_deg away: no detection of what is
-seen can match such a positive. Score.hidden_centre counts them; reference="seen" matches a
-detection within match_deg of either the centre or the visible centroid (errors are still measured
-against the centre).
+The object's direction is its centre (the ground truth's azimuth/elevation). The centroid of what
+the cameras see of it (the ground truth's `visible`, docs/render.md) can lie more than match_deg
+away: part of it hidden or foreshortened (an arm raised behind the torso shows its shoulder end), or
+a tall object whose lower part is far or out of view (a person's, 4-7 deg above the centre, which
+is why the pipeline estimates the centre from the vertical extent). Score.off_centre_seen counts
+such positives: a detector that reported exactly the centroid of what is seen would miss them.
+reference="seen" matches a detection within match_deg of either the centre or the visible centroid
+(a diagnostic; errors are still measured against the centre).
 """
 from __future__ import annotations
 
@@ -52,7 +54,7 @@ def reference_angle(d: dict, g: dict, reference: str = "centre") -> float:
     return a
 
 
-def centre_hidden(g: dict, match_rad: float) -> bool:
+def seen_off_centre(g: dict, match_rad: float) -> bool:
     """The centroid of what the cameras see of g lies beyond match_rad from its centre."""
     v = g.get("visible")
     return bool(v) and angle_between(v["azimuth_rad"], v["elevation_rad"], g["azimuth_rad"], g["elevation_rad"]) > match_rad
@@ -101,7 +103,7 @@ class Score:
     attention_ok: int = 0
     attention_n: int = 0
     positives: int = 0
-    hidden_centre: int = 0   # positives whose visible part's centroid is beyond match_deg of their centre
+    off_centre_seen: int = 0   # positives whose visible part's centroid is beyond match_deg of their centre
     log: list = field(default_factory=list)  # one dict per scored frame (see frame_log)
 
     @property
@@ -121,12 +123,12 @@ class Score:
         return 2 * p * r / (p + r) if p + r else 0.0
 
     @property
-    def f1_ceiling(self) -> float | None:
-        """Best F1 of a detector that reports what it sees, under the centre reference: every other
-        positive found, no false positive."""
+    def f1_seen_centroid(self) -> float | None:
+        """F1 of a detector that found every positive and reported the centroid of exactly what is
+        seen of it, under the centre reference (no false positive counted)."""
         if not self.positives:
             return None
-        r = (self.positives - self.hidden_centre) / self.positives
+        r = (self.positives - self.off_centre_seen) / self.positives
         return 2 * r / (1 + r) if r else 0.0
 
     @property
@@ -178,7 +180,7 @@ def score_sequence(records: list[dict], gts: dict[str, dict], match_deg: float =
         gts_pos = positives(gt, min_pixels)
         m = match(dets, gts_pos, match_rad, reference)
         s.positives += len(gts_pos)
-        s.hidden_centre += sum(centre_hidden(g, match_rad) for g in gts_pos)
+        s.off_centre_seen += sum(seen_off_centre(g, match_rad) for g in gts_pos)
         s.tp += len(m)
         fp = len(dets) - len(m)
         s.fp += fp

@@ -70,7 +70,7 @@ def test_attention_verdicts_separate_segmentation_misses_from_logic_errors():
     assert [e["attention"] for e in s.log] == ["transient", "seg-fp"]
 
 
-def test_a_hidden_centre_is_counted_and_the_seen_reference_matches_the_visible_part():
+def test_an_off_centre_visible_part_is_counted_and_the_seen_reference_matches_it():
     # An arm raised behind the torso: centre at el -9.4, what the cameras see at el -5.6 (3.8 deg up).
     g = gt("a", 0.0, [(21, True, 50, -9.4, 1.9)])
     g["objects"][0]["visible"] = {"azimuth_rad": D(50), "elevation_rad": D(-5.6), "depth_m": 1.7}
@@ -81,8 +81,8 @@ def test_a_hidden_centre_is_counted_and_the_seen_reference_matches_the_visible_p
             {"frame": "b", "objects": [det(1, 50, -13.2, 1.6)], "target": 1}]
     centre = score_sequence(recs, gts)
     assert (centre.tp, centre.fp, centre.fn) == (1, 1, 1)
-    assert (centre.positives, centre.hidden_centre) == (2, 1)
-    assert abs(centre.f1_ceiling - 2 * 0.5 / 1.5) < 1e-12
+    assert (centre.positives, centre.off_centre_seen) == (2, 1)
+    assert abs(centre.f1_seen_centroid - 2 * 0.5 / 1.5) < 1e-12
     seen = score_sequence(recs, gts, reference="seen")
     assert (seen.tp, seen.fp, seen.fn) == (2, 0, 0)
     # Errors stay measured against the centre.
@@ -91,4 +91,4 @@ def test_a_hidden_centre_is_counted_and_the_seen_reference_matches_the_visible_p
     for o in (g, whole):
         del o["objects"][0]["visible"]
     old = score_sequence(recs, gts, reference="seen")
-    assert (old.tp, old.hidden_centre, old.f1_ceiling) == (1, 0, 1.0)
+    assert (old.tp, old.off_centre_seen, old.f1_seen_centroid) == (1, 0, 1.0)
