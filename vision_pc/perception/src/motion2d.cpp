@@ -1,6 +1,7 @@
 #include "panohead/perception/motion2d.hpp"
 #include "panohead/perception/stack_carry.hpp"
 
+#include "dot_products.hpp"
 #include "wrap_ops.hpp"
 
 #include <Eigen/Dense>
@@ -16,23 +17,6 @@ namespace panohead::perception {
 namespace {
 
 constexpr int kMaxRow = 8192;  // longest image row (stack buffer of the normal-equation sums)
-
-// out[m] = Σ a·b[m] for N arrays b[m] in one pass over a, each with 8 independent partial sums
-// (so the compiler vectorises it without reassociating), the tail, then the partial sums in order.
-template <int N>
-void dots(const float* __restrict a, const std::array<const float*, N>& b, std::size_t n, float* out) {
-  float acc[N][8] = {};
-  std::size_t t = 0;
-  for (; t + 8 <= n; t += 8)
-    for (int m = 0; m < N; ++m)
-      for (int l = 0; l < 8; ++l) acc[m][l] += a[t + l] * b[static_cast<std::size_t>(m)][t + l];
-  for (int m = 0; m < N; ++m) {
-    float sum = 0.f;
-    for (std::size_t u = t; u < n; ++u) sum += a[u] * b[static_cast<std::size_t>(m)][u];
-    for (float v : acc[m]) sum += v;
-    out[m] = sum;
-  }
-}
 
 // Warp maps for the affine part at one level: map(p) = p + u(p).
 void affine_maps(const AffineIllum& m, cv::Size size, double cx, double cy, cv::Mat& mapx, cv::Mat& mapy) {
@@ -208,28 +192,33 @@ Motion2dResult estimate_dominant_motion(const cv::Mat& prev, const cv::Mat& cur,
         const auto* ggx = wgx.ptr<float>(y);
         const auto* ggy = wgy.ptr<float>(y);
         const auto dyn = static_cast<float>((y - cy) / s);
-        std::size_t k = 0;
+        // Compacted without a branch: every pixel's entries are written at k, which only an inlier
+        // advances (outliers come at random: a mispredicted branch each).
+        std::size_t k = 0, used = 0;
+        float *j0 = jac[0].data(), *j1 = jac[1].data(), *j2 = jac[2].data(), *j3 = jac[3].data(), *j4 = jac[4].data(),
+              *j5 = jac[5].data(), *j6 = jac[6].data(), *j7 = jac[7].data(), *wk = wts.data(), *rk = res.data();
+        const float* dxn_row = dxn_of.data();
         for (int x = (stride == 2 ? (y & 1) : 0); x < C.cols; x += stride) {
-          if (!u[x]) continue;
-          ++n_used;
+          const std::size_t ok = u[x] != 0;
+          used += ok;
           const double rr = r[x];
           const double q = rr * rr * inv_cut2;
-          if (q >= 1.0) continue;
-          ++n_inlier;
-          const float dxn = dxn_of[static_cast<std::size_t>(x)];
+          const float dxn = dxn_row[x];
           const float fx = g1 * ggx[x], fy = g1 * ggy[x];
-          jac[0][k] = fx;
-          jac[1][k] = fx * dxn;
-          jac[2][k] = fx * dyn;
-          jac[3][k] = fy;
-          jac[4][k] = fy * dxn;
-          jac[5][k] = fy * dyn;
-          jac[6][k] = w[x];
-          jac[7][k] = 1.f;
-          wts[k] = static_cast<float>((1.0 - q) * (1.0 - q));
-          res[k] = r[x];
-          ++k;
+          j0[k] = fx;
+          j1[k] = fx * dxn;
+          j2[k] = fx * dyn;
+          j3[k] = fy;
+          j4[k] = fy * dxn;
+          j5[k] = fy * dyn;
+          j6[k] = w[x];
+          j7[k] = 1.f;
+          wk[k] = static_cast<float>((1.0 - q) * (1.0 - q));
+          rk[k] = r[x];
+          k += ok & static_cast<std::size_t>(!(q >= 1.0));  // as `if (q >= 1.0) continue;` (a NaN is kept)
         }
+        n_used += used;
+        n_inlier += k;
         if (k == 0) continue;
         // Column a of A's lower triangle and b[a] are the 9 − a dot products of the weighted
         // column a with the residual and columns a..7, computed four at a time in one pass.

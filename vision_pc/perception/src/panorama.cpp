@@ -1,9 +1,11 @@
 #include "panohead/perception/panorama.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <utility>
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
@@ -159,34 +161,68 @@ void ego_warp_maps(const PanoramaSpec& spec, const Eigen::Matrix3d& r_rel, cv::M
   const int gw = (spec.width_px + kStep - 1) / kStep + 1, gh = (spec.height_px + kStep - 2) / kStep + 1;
   std::vector<double> gx(static_cast<std::size_t>(gw * gh)), gy(gx.size());
   const double w = spec.width_px;
+  // direction(j, i) is cos e·cos a, cos e·sin a, sin e: a depends on the grid column only and e on
+  // the grid row only, so their sines and cosines are taken once per column and per row (the same
+  // values, the same products) instead of at every grid point.
+  std::vector<double> cos_a(static_cast<std::size_t>(gw)), sin_a(cos_a.size()), cos_e(static_cast<std::size_t>(gh)),
+      sin_e(cos_e.size());
+  for (int gj = 0; gj < gw; ++gj) {
+    const double a = spec.col_to_azimuth(gj * kStep);
+    cos_a[static_cast<std::size_t>(gj)] = std::cos(a), sin_a[static_cast<std::size_t>(gj)] = std::sin(a);
+  }
+  for (int gi = 0; gi < gh; ++gi) {
+    const double e = spec.row_to_elevation(std::min(gi * kStep, spec.height_px - 1));
+    cos_e[static_cast<std::size_t>(gi)] = std::cos(e), sin_e[static_cast<std::size_t>(gi)] = std::sin(e);
+  }
   for (int gi = 0; gi < gh; ++gi) {
     const int i = std::min(gi * kStep, spec.height_px - 1);
+    const double ce = cos_e[static_cast<std::size_t>(gi)], se = sin_e[static_cast<std::size_t>(gi)];
     for (int gj = 0; gj < gw; ++gj) {
       const int j = gj * kStep;
-      const Eigen::Vector3d d = r_rel * spec.direction(j, i);
+      const Eigen::Vector3d d = r_rel * Eigen::Vector3d(ce * cos_a[static_cast<std::size_t>(gj)], ce * sin_a[static_cast<std::size_t>(gj)], se);
       const double col = spec.azimuth_to_col(std::atan2(d.y(), d.x()));
       const double row = spec.elevation_to_row(std::atan2(d.z(), std::hypot(d.x(), d.y())));
       gx[static_cast<std::size_t>(gi * gw + gj)] = std::remainder(col - j, w);
       gy[static_cast<std::size_t>(gi * gw + gj)] = row - i;
     }
   }
+  // Bilinear interpolation, separated without changing a rounding: the horizontal step of grid row
+  // gi, g(gi, gj)·(1 − fx) + g(gi, gj + 1)·fx, is the same for every pixel row of the cell band, so
+  // it is computed once per grid row (two rows kept: the band's top and bottom), then each pixel is
+  // top·(1 − fy) + bottom·fy as before (both loops vectorise).
+  const int width = spec.width_px;
+  std::array<double, kStep> frac_x{};
+  for (int m = 0; m < kStep; ++m) frac_x[static_cast<std::size_t>(m)] = static_cast<double>(m) / kStep;
+  std::vector<double> rows_x(2 * static_cast<std::size_t>(width)), rows_y(rows_x.size());
+  const auto horizontal = [&](const std::vector<double>& g, int gi, double* out) {
+    const double* grow = g.data() + static_cast<std::size_t>(gi * gw);
+    for (int j0 = 0, gj = 0; j0 < width; j0 += kStep, ++gj) {
+      const double left = grow[gj], right = grow[gj + 1];
+      const int n = std::min(kStep, width - j0);
+      for (int m = 0; m < n; ++m) {
+        const double fx = frac_x[static_cast<std::size_t>(m)];
+        out[j0 + m] = left * (1 - fx) + right * fx;
+      }
+    }
+  };
+  int band = -1;  // grid row whose horizontal step is in the first half of rows_x / rows_y
   for (int i = 0; i < spec.height_px; ++i) {
     auto* mx = mapx.ptr<float>(i);
     auto* my = mapy.ptr<float>(i);
     const int gi = std::min(i / kStep, gh - 2);
     const int i0 = gi * kStep, i1 = std::min((gi + 1) * kStep, spec.height_px - 1);
     const double fy = i1 > i0 ? static_cast<double>(i - i0) / (i1 - i0) : 0.0;
-    for (int j = 0; j < spec.width_px; ++j) {
-      const int gj = j / kStep;
-      const double fx = static_cast<double>(j - gj * kStep) / kStep;
-      const auto at = [&](const std::vector<double>& g, int r, int c) { return g[static_cast<std::size_t>(r * gw + c)]; };
-      const auto lerp2 = [&](const std::vector<double>& g) {
-        const double top = at(g, gi, gj) * (1 - fx) + at(g, gi, gj + 1) * fx;
-        const double bottom = at(g, gi + 1, gj) * (1 - fx) + at(g, gi + 1, gj + 1) * fx;
-        return top * (1 - fy) + bottom * fy;
-      };
-      mx[j] = static_cast<float>(j + lerp2(gx));
-      my[j] = static_cast<float>(i + lerp2(gy));
+    if (gi != band) {
+      for (auto [g, rows] : {std::pair{&gx, &rows_x}, std::pair{&gy, &rows_y}}) {
+        horizontal(*g, gi, rows->data());
+        horizontal(*g, gi + 1, rows->data() + width);
+      }
+      band = gi;
+    }
+    const double *top_x = rows_x.data(), *bottom_x = top_x + width, *top_y = rows_y.data(), *bottom_y = top_y + width;
+    for (int j = 0; j < width; ++j) {
+      mx[j] = static_cast<float>(j + (top_x[j] * (1 - fy) + bottom_x[j] * fy));
+      my[j] = static_cast<float>(i + (top_y[j] * (1 - fy) + bottom_y[j] * fy));
     }
   }
 }

@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <optional>
 #include <vector>
@@ -702,6 +703,67 @@ TEST(Panorama, EgoWarpMapOfAGeneralRotationMatchesTheExactMap) {
       worst_px = std::max({worst_px, std::fabs(dcol), std::fabs(my.at<float>(i, j) - row)});
     }
   EXPECT_LT(worst_px, 0.02);
+}
+
+// ego_warp_maps as it was up to ea99511 (trig at every grid point, the bilinear interpolation per
+// pixel): the reference the separated version must reproduce bit for bit.
+void ego_warp_maps_per_pixel(const PanoramaSpec& spec, const Eigen::Matrix3d& r_rel, cv::Mat& mapx, cv::Mat& mapy) {
+  mapx.create(spec.height_px, spec.width_px, CV_32FC1);
+  mapy.create(spec.height_px, spec.width_px, CV_32FC1);
+  constexpr int kStep = 8;
+  const int gw = (spec.width_px + kStep - 1) / kStep + 1, gh = (spec.height_px + kStep - 2) / kStep + 1;
+  std::vector<double> gx(static_cast<std::size_t>(gw * gh)), gy(gx.size());
+  const double w = spec.width_px;
+  for (int gi = 0; gi < gh; ++gi) {
+    const int i = std::min(gi * kStep, spec.height_px - 1);
+    for (int gj = 0; gj < gw; ++gj) {
+      const int j = gj * kStep;
+      const Eigen::Vector3d d = r_rel * spec.direction(j, i);
+      const double col = spec.azimuth_to_col(std::atan2(d.y(), d.x()));
+      const double row = spec.elevation_to_row(std::atan2(d.z(), std::hypot(d.x(), d.y())));
+      gx[static_cast<std::size_t>(gi * gw + gj)] = std::remainder(col - j, w);
+      gy[static_cast<std::size_t>(gi * gw + gj)] = row - i;
+    }
+  }
+  for (int i = 0; i < spec.height_px; ++i) {
+    auto* mx = mapx.ptr<float>(i);
+    auto* my = mapy.ptr<float>(i);
+    const int gi = std::min(i / kStep, gh - 2);
+    const int i0 = gi * kStep, i1 = std::min((gi + 1) * kStep, spec.height_px - 1);
+    const double fy = i1 > i0 ? static_cast<double>(i - i0) / (i1 - i0) : 0.0;
+    for (int j = 0; j < spec.width_px; ++j) {
+      const int gj = j / kStep;
+      const double fx = static_cast<double>(j - gj * kStep) / kStep;
+      const auto at = [&](const std::vector<double>& g, int r, int c) { return g[static_cast<std::size_t>(r * gw + c)]; };
+      const auto lerp2 = [&](const std::vector<double>& g) {
+        const double top = at(g, gi, gj) * (1 - fx) + at(g, gi, gj + 1) * fx;
+        const double bottom = at(g, gi + 1, gj) * (1 - fx) + at(g, gi + 1, gj + 1) * fx;
+        return top * (1 - fy) + bottom * fy;
+      };
+      mx[j] = static_cast<float>(j + lerp2(gx));
+      my[j] = static_cast<float>(i + lerp2(gy));
+    }
+  }
+}
+
+TEST(Panorama, EgoWarpMapIsBitIdenticalToThePerPixelInterpolation) {
+  // The pipeline's panorama, and one whose width is not a multiple of the grid step and whose last
+  // grid row is clamped; rotations: between two frames, tiny, and a large one whose map crosses
+  // the 360° seam everywhere.
+  const std::vector<PanoramaSpec> specs = {
+      {.width_px = 720, .height_px = 154, .elevation_min_rad = -0.66, .elevation_max_rad = 0.68, .level = 2},
+      {.width_px = 91, .height_px = 37, .elevation_min_rad = -0.5, .elevation_max_rad = 0.7, .level = 2}};
+  const std::vector<Eigen::Matrix3d> rotations = {head_rotation({0, 0.09, -0.05, 0.03}), head_rotation({0, 1e-4, 2e-5, -3e-5}),
+                                                  head_rotation({0, 3.1, 0.2, -0.1}), head_rotation({0, -0.02, 0.0, 0.01})};
+  for (const auto& spec : specs)
+    for (const auto& r : rotations) {
+      cv::Mat mx, my, want_x, want_y;
+      ego_warp_maps(spec, r, mx, my);
+      ego_warp_maps_per_pixel(spec, r, want_x, want_y);
+      ASSERT_EQ(mx.size(), want_x.size());
+      EXPECT_EQ(std::memcmp(mx.data, want_x.data, mx.total() * sizeof(float)), 0) << spec.width_px << " " << r;
+      EXPECT_EQ(std::memcmp(my.data, want_y.data, my.total() * sizeof(float)), 0) << spec.width_px << " " << r;
+    }
 }
 
 TEST(Panorama, FullFrameUnwarpAveragesTheBlockUnderEachRay) {
