@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <emmintrin.h>  // SSE2: the x86-64 baseline, no -march needed
 #include <numbers>
 #include <utility>
 #include <opencv2/imgproc.hpp>
@@ -102,10 +103,34 @@ void block_average(const cv::Mat& src, const PanoramaMap& map, cv::Mat& panorama
     }
     const std::int32_t k = map.block_order[b];
     const std::uint8_t* p = block_start(b);
+    std::uint8_t* o = out + static_cast<std::size_t>(k) * kChannels;
+    if constexpr (kChannels == 3 && kLevel == 2) {
+      // The configured case (BGR, 4×4 blocks) in SSE2: each block row's 12 bytes as one 16-byte
+      // load (unless the last row's would read past the frame), widened to 16-bit sums of the 4
+      // rows, then the three channels' lanes added together: exact integer sums, so the same bytes
+      // as the scalar loop below (perf: that loop's 48 byte loads and adds were most of the unwarp).
+      if (p + 3 * step + 16 <= src.dataend) {
+        const __m128i zero = _mm_setzero_si128();
+        __m128i lo = zero, hi = zero;  // 16-bit sums of bytes 0..7 and 8..15 over the 4 rows
+        for (int r = 0; r < 4; ++r) {
+          const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + static_cast<std::size_t>(r) * step));
+          lo = _mm_add_epi16(lo, _mm_unpacklo_epi8(v, zero));
+          hi = _mm_add_epi16(hi, _mm_unpackhi_epi8(v, zero));
+        }
+        // lo = B0 G0 R0 B1 G1 R1 B2 G2, hi = R2 B3 G3 R3 (+ 4 bytes past the block, never added).
+        const __m128i v = _mm_add_epi16(lo, _mm_slli_si128(hi, 4));          // lanes 2..5 += R2 B3 G3 R3
+        const __m128i w = _mm_add_epi16(v, _mm_srli_si128(v, 6));            // lanes 0..2 += lanes 3..5
+        const __m128i bgr = _mm_add_epi16(w, _mm_srli_si128(lo, 12));        // lanes 0, 1 += B2, G2
+        const __m128i avg = _mm_srli_epi16(_mm_add_epi16(bgr, _mm_set1_epi16(kRound)), kShift);
+        const auto bg = static_cast<std::uint32_t>(_mm_cvtsi128_si32(avg));
+        o[0] = static_cast<std::uint8_t>(bg), o[1] = static_cast<std::uint8_t>(bg >> 16);
+        o[2] = static_cast<std::uint8_t>(_mm_extract_epi16(avg, 2));
+        continue;
+      }
+    }
     int sum[kChannels] = {};
     for (int r = 0; r < kBlock; ++r, p += step)
       for (int q = 0; q < kBlock * kChannels; ++q) sum[q % kChannels] += p[q];
-    std::uint8_t* o = out + static_cast<std::size_t>(k) * kChannels;
     for (int c = 0; c < kChannels; ++c) o[c] = static_cast<std::uint8_t>((sum[c] + kRound) >> kShift);
   }
 }

@@ -766,6 +766,47 @@ TEST(Panorama, EgoWarpMapIsBitIdenticalToThePerPixelInterpolation) {
     }
 }
 
+TEST(Panorama, SseBlockAverageIsBitIdenticalToTheRoundedMean) {
+  // Level 2, BGR (the SSE2 path): random bytes, blocks anywhere in the frame, including those at
+  // its last rows and columns (where a 16-byte load would leave the frame: the scalar loop), in any
+  // order; each panorama pixel must be (Σ block + 8) >> 4 per channel, as the scalar loop computes.
+  const cv::Size full(203, 61);  // odd width: rows are not a multiple of 16 bytes
+  cv::Mat img(full, CV_8UC3);
+  cv::RNG rng(3);
+  rng.fill(img, cv::RNG::UNIFORM, 0, 256);
+  img(cv::Rect(0, 0, 40, 20)).setTo(cv::Scalar(255, 255, 255));  // the largest sums
+  PanoramaMap map;
+  map.spec = {.width_px = 40, .height_px = 30, .elevation_min_rad = -0.4, .elevation_max_rad = 0.4, .level = 2};
+  map.full_size = full;
+  map.block_xy = cv::Mat(map.spec.height_px, map.spec.width_px, CV_32SC2, cv::Scalar(-1, -1));
+  for (int k = 0; k < map.spec.width_px * map.spec.height_px; ++k) {
+    if (k % 7 == 3) continue;  // unseen pixels stay 0
+    cv::Vec2i xy(rng.uniform(0, full.width - 3), rng.uniform(0, full.height - 3));
+    if (k < 6) xy = {full.width - 4 - k % 3, full.height - 4 - k / 3};  // the frame's last block rows and columns
+    if (k >= 6 && k < 10) xy = {k - 6, 0};
+    map.block_xy.at<cv::Vec2i>(k / map.spec.width_px, k % map.spec.width_px) = xy;
+    map.block_order.push_back(k);
+    map.block_xy_in_order.push_back(xy);
+  }
+  cv::Mat pano;
+  unwarp(img, map, pano);
+  ASSERT_EQ(pano.type(), CV_8UC3);
+  for (int i = 0; i < map.spec.height_px; ++i)
+    for (int j = 0; j < map.spec.width_px; ++j) {
+      const cv::Vec2i xy = map.block_xy.at<cv::Vec2i>(i, j);
+      cv::Vec3b want(0, 0, 0);
+      if (xy[0] >= 0) {
+        for (int c = 0; c < 3; ++c) {
+          int sum = 0;
+          for (int v = 0; v < 4; ++v)
+            for (int u = 0; u < 4; ++u) sum += img.at<cv::Vec3b>(xy[1] + v, xy[0] + u)[c];
+          want[c] = static_cast<uchar>((sum + 8) >> 4);
+        }
+      }
+      ASSERT_EQ(pano.at<cv::Vec3b>(i, j), want) << i << "," << j;
+    }
+}
+
 TEST(Panorama, FullFrameUnwarpAveragesTheBlockUnderEachRay) {
   // A 64×48 "omni" image seen at level 2: each panorama pixel is the mean of the 4×4 block centred
   // (within ½ px) on its ray's pixel.
