@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 #include <cstring>
+#include <emmintrin.h>  // SSE2: the x86-64 baseline, no -march needed
 #include <limits>
 #include <span>
 #include <utility>
@@ -136,6 +137,8 @@ void carry_stack_frames(std::span<const cv::Mat> gray_src, std::span<cv::Mat> gr
   const auto mask_step = static_cast<std::int32_t>(first_mask ? first_mask->step[0] : 0);
   constexpr float kUnseen = std::numeric_limits<float>::quiet_NaN();
   RowTaps t(static_cast<std::size_t>(w));
+  const __m128 gain4 = _mm_set1_ps(gain), offset4 = _mm_set1_ps(offset), unseen4 = _mm_set1_ps(kUnseen);
+  const __m128i zero = _mm_setzero_si128();
   for (int i = 0; i < h; ++i) {
     const auto* pxy = xy.ptr<std::int16_t>(i);
     const auto* pf = frac.ptr<std::uint16_t>(i);
@@ -160,14 +163,24 @@ void carry_stack_frames(std::span<const cv::Mat> gray_src, std::span<cv::Mat> gr
         const float *w0 = t.w0.data() + q0, *w1 = t.w1.data() + q0, *w2 = t.w2.data() + q0, *w3 = t.w3.data() + q0;
         const std::uint8_t* seen = in + j0;
         float* out = d + j0;
-        // Two loops: GCC vectorises these, not the one with the select inside (nor the gathers).
-        for (int m = 0; m < n; ++m) {
-          const float sample = a[m] * w0[m] + b[m] * w1[m] + c[m] * w2[m] + e[m] * w3[m];
-          out[m] = gain * sample + offset;
+        // One pass in SSE2 (GCC vectorised the sample and the select only as two loops, storing
+        // and reloading `out`): the same products and sums in the same order, then the select.
+        int m = 0;
+        for (; m + 4 <= n; m += 4) {
+          const __m128 s01 = _mm_add_ps(_mm_mul_ps(_mm_loadu_ps(a + m), _mm_loadu_ps(w0 + m)),
+                                        _mm_mul_ps(_mm_loadu_ps(b + m), _mm_loadu_ps(w1 + m)));
+          const __m128 s012 = _mm_add_ps(s01, _mm_mul_ps(_mm_loadu_ps(c + m), _mm_loadu_ps(w2 + m)));
+          const __m128 sample = _mm_add_ps(s012, _mm_mul_ps(_mm_loadu_ps(e + m), _mm_loadu_ps(w3 + m)));
+          const __m128 value = _mm_add_ps(_mm_mul_ps(gain4, sample), offset4);
+          std::int32_t seen4 = 0;
+          std::memcpy(&seen4, seen + m, sizeof seen4);
+          const __m128i seen32 = _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128(seen4), zero), zero);
+          const __m128 unseen = _mm_castsi128_ps(_mm_cmpeq_epi32(seen32, zero));
+          _mm_storeu_ps(out + m, _mm_or_ps(_mm_andnot_ps(unseen, value), _mm_and_ps(unseen, unseen4)));
         }
-        for (int m = 0; m < n; ++m) {
-          const std::int32_t is_seen = seen[m];
-          out[m] = is_seen ? out[m] : kUnseen;
+        for (; m < n; ++m) {
+          const float sample = a[m] * w0[m] + b[m] * w1[m] + c[m] * w2[m] + e[m] * w3[m];
+          out[m] = seen[m] ? gain * sample + offset : kUnseen;
         }
       }
     }

@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <opencv2/imgproc.hpp>
 
@@ -9,6 +11,58 @@
 
 namespace panohead::perception {
 namespace {
+
+// The carry's arithmetic per pixel as the scalar loops up to ea99511 had it: cv::remap's taps
+// (BORDER_WRAP in both directions) and weights (multiples of 1/32), the sum in tap order, then
+// gain·sample + offset, NaN where not inside.
+float scalar_carry(const cv::Mat& src, const cv::Mat& xy, const cv::Mat& frac, const cv::Mat& inside, float gain, float offset,
+                   int i, int j) {
+  const int w = src.cols, h = src.rows;
+  const cv::Vec2s p = xy.at<cv::Vec2s>(i, j);
+  const int f = frac.at<std::uint16_t>(i, j);
+  constexpr int kTab = cv::INTER_TAB_SIZE;
+  const float fx = static_cast<float>(f & (kTab - 1)) / kTab, fy = static_cast<float>(f >> cv::INTER_BITS) / kTab;
+  const auto wrap = [](int q, int n) { return ((q % n) + n) % n; };
+  const int x0 = wrap(p[0], w), x1 = wrap(p[0] + 1, w), y0 = wrap(p[1], h), y1 = wrap(p[1] + 1, h);
+  const float sample = src.at<float>(y0, x0) * ((1.f - fy) * (1.f - fx)) + src.at<float>(y0, x1) * ((1.f - fy) * fx) +
+                       src.at<float>(y1, x0) * (fy * (1.f - fx)) + src.at<float>(y1, x1) * (fy * fx);
+  return inside.at<std::uint8_t>(i, j) ? gain * sample + offset : std::numeric_limits<float>::quiet_NaN();
+}
+
+TEST(StackCarry, SseSampleAndSelectAreBitIdenticalToTheScalarArithmetic) {
+  // Every bit, NaN payloads and zero signs included: NaN and ±0 in the sources, a gain of 1 and an
+  // offset of 0 (where −0 + 0 = +0 matters), a smooth head-turn map across the seam (long runs, the
+  // SSE loop) and a random one (runs of 1–3: the scalar tail), unseen pixels anywhere.
+  const int w = 157, h = 23, frames = 3;
+  cv::RNG rng(17);
+  for (const bool smooth : {true, false})
+    for (const auto& [gain, offset] : {std::pair{1.f, 0.f}, std::pair{1.043f, -3.7f}}) {
+      cv::Mat mx(h, w, CV_32FC1), my(h, w, CV_32FC1), inside(h, w, CV_8UC1);
+      for (int i = 0; i < h; ++i)
+        for (int j = 0; j < w; ++j) {
+          mx.at<float>(i, j) = static_cast<float>(smooth ? j - 40.37 + 0.01 * i : j + rng.uniform(-2.0, 2.0));
+          my.at<float>(i, j) = static_cast<float>(smooth ? i + 0.29 - 0.002 * j : i + rng.uniform(-2.0, 2.0));
+          inside.at<std::uint8_t>(i, j) = rng.uniform(0, 6) > 0 ? 1 : 0;
+        }
+      std::array<cv::Mat, frames> gray, out;
+      for (auto& g : gray) {
+        g.create(h, w, CV_32FC1);
+        rng.fill(g, cv::RNG::UNIFORM, -50.0, 255.0);
+        for (int n = 0; n < 40; ++n) g.at<float>(rng.uniform(0, h), rng.uniform(0, w)) = std::numeric_limits<float>::quiet_NaN();
+        for (int n = 0; n < 40; ++n) g.at<float>(rng.uniform(0, h), rng.uniform(0, w)) = n % 2 ? -0.f : 0.f;
+      }
+      gray[2].setTo(-0.f);  // a sum of −0 products: its sign survives only × 1 without + 0
+      cv::Mat xy, frac;
+      cv::convertMaps(mx, my, xy, frac, CV_16SC2, false);
+      carry_stack_frames(gray, out, {}, {}, xy, frac, cv::Mat(), inside, gain, offset);
+      for (int k = 0; k < frames; ++k)
+        for (int i = 0; i < h; ++i)
+          for (int j = 0; j < w; ++j) {
+            const float want = scalar_carry(gray[k], xy, frac, inside, gain, offset, i, j), got = out[k].at<float>(i, j);
+            ASSERT_EQ(std::memcmp(&got, &want, sizeof got), 0) << smooth << " " << k << ": " << i << "," << j << " " << got << " " << want;
+          }
+    }
+}
 
 TEST(StackCarry, WholeStackEqualsOneCarryAndANearestRemapPerFrameBitForBit) {
   // carry_stack_frames decodes the map once for all frames: each frame must come out exactly as
