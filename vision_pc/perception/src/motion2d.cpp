@@ -192,33 +192,28 @@ Motion2dResult estimate_dominant_motion(const cv::Mat& prev, const cv::Mat& cur,
         const auto* ggx = wgx.ptr<float>(y);
         const auto* ggy = wgy.ptr<float>(y);
         const auto dyn = static_cast<float>((y - cy) / s);
-        // Compacted without a branch: every pixel's entries are written at k, which only an inlier
-        // advances (outliers come at random: a mispredicted branch each).
-        std::size_t k = 0, used = 0;
-        float *j0 = jac[0].data(), *j1 = jac[1].data(), *j2 = jac[2].data(), *j3 = jac[3].data(), *j4 = jac[4].data(),
-              *j5 = jac[5].data(), *j6 = jac[6].data(), *j7 = jac[7].data(), *wk = wts.data(), *rk = res.data();
-        const float* dxn_row = dxn_of.data();
+        std::size_t k = 0;
         for (int x = (stride == 2 ? (y & 1) : 0); x < C.cols; x += stride) {
-          const std::size_t ok = u[x] != 0;
-          used += ok;
+          if (!u[x]) continue;
+          ++n_used;
           const double rr = r[x];
           const double q = rr * rr * inv_cut2;
-          const float dxn = dxn_row[x];
+          if (q >= 1.0) continue;
+          ++n_inlier;
+          const float dxn = dxn_of[static_cast<std::size_t>(x)];
           const float fx = g1 * ggx[x], fy = g1 * ggy[x];
-          j0[k] = fx;
-          j1[k] = fx * dxn;
-          j2[k] = fx * dyn;
-          j3[k] = fy;
-          j4[k] = fy * dxn;
-          j5[k] = fy * dyn;
-          j6[k] = w[x];
-          j7[k] = 1.f;
-          wk[k] = static_cast<float>((1.0 - q) * (1.0 - q));
-          rk[k] = r[x];
-          k += ok & static_cast<std::size_t>(!(q >= 1.0));  // as `if (q >= 1.0) continue;` (a NaN is kept)
+          jac[0][k] = fx;
+          jac[1][k] = fx * dxn;
+          jac[2][k] = fx * dyn;
+          jac[3][k] = fy;
+          jac[4][k] = fy * dxn;
+          jac[5][k] = fy * dyn;
+          jac[6][k] = w[x];
+          jac[7][k] = 1.f;
+          wts[k] = static_cast<float>((1.0 - q) * (1.0 - q));
+          res[k] = r[x];
+          ++k;
         }
-        n_used += used;
-        n_inlier += k;
         if (k == 0) continue;
         // Column a of A's lower triangle and b[a] are the 9 − a dot products of the weighted
         // column a with the residual and columns a..7, computed four at a time in one pass.

@@ -137,8 +137,8 @@ inline Motion2dResult golden_fit() {
   return estimate_dominant_motion(prev, cur, valid, cfg);
 }
 
-// The fit of b2656b8..ea99511 (plain-loop dots, branching compaction) on this input, to the last
-// bit: the SSE dots and the branch-free compaction must not change a single rounding.
+// The fit of ea99511 (plain-loop dots) on this input, to the last bit: the SSE dots must not
+// change a single rounding.
 TEST(Motion2d, FitIsBitIdenticalToTheScalarNormalEquations) {
   const Motion2dResult r = golden_fit();
   ASSERT_TRUE(r.ok);
