@@ -1,6 +1,7 @@
 #include "panohead/perception/motion2d.hpp"
 #include "panohead/perception/stack_carry.hpp"
 
+#include "dot_products.hpp"
 #include "wrap_ops.hpp"
 
 #include <Eigen/Dense>
@@ -16,23 +17,6 @@ namespace panohead::perception {
 namespace {
 
 constexpr int kMaxRow = 8192;  // longest image row (stack buffer of the normal-equation sums)
-
-// out[m] = Σ a·b[m] for N arrays b[m] in one pass over a, each with 8 independent partial sums
-// (so the compiler vectorises it without reassociating), the tail, then the partial sums in order.
-template <int N>
-void dots(const float* __restrict a, const std::array<const float*, N>& b, std::size_t n, float* out) {
-  float acc[N][8] = {};
-  std::size_t t = 0;
-  for (; t + 8 <= n; t += 8)
-    for (int m = 0; m < N; ++m)
-      for (int l = 0; l < 8; ++l) acc[m][l] += a[t + l] * b[static_cast<std::size_t>(m)][t + l];
-  for (int m = 0; m < N; ++m) {
-    float sum = 0.f;
-    for (std::size_t u = t; u < n; ++u) sum += a[u] * b[static_cast<std::size_t>(m)][u];
-    for (float v : acc[m]) sum += v;
-    out[m] = sum;
-  }
-}
 
 // Warp maps for the affine part at one level: map(p) = p + u(p).
 void affine_maps(const AffineIllum& m, cv::Size size, double cx, double cy, cv::Mat& mapx, cv::Mat& mapy) {

@@ -1,9 +1,12 @@
 #include "panohead/perception/panorama.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
+#include <emmintrin.h>  // SSE2: the x86-64 baseline, no -march needed
 #include <numbers>
+#include <utility>
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
@@ -100,10 +103,34 @@ void block_average(const cv::Mat& src, const PanoramaMap& map, cv::Mat& panorama
     }
     const std::int32_t k = map.block_order[b];
     const std::uint8_t* p = block_start(b);
+    std::uint8_t* o = out + static_cast<std::size_t>(k) * kChannels;
+    if constexpr (kChannels == 3 && kLevel == 2) {
+      // The configured case (BGR, 4×4 blocks) in SSE2: each block row's 12 bytes as one 16-byte
+      // load (unless the last row's would read past the frame), widened to 16-bit sums of the 4
+      // rows, then the three channels' lanes added together: exact integer sums, so the same bytes
+      // as the scalar loop below (perf: that loop's 48 byte loads and adds were most of the unwarp).
+      if (p + 3 * step + 16 <= src.dataend) {
+        const __m128i zero = _mm_setzero_si128();
+        __m128i lo = zero, hi = zero;  // 16-bit sums of bytes 0..7 and 8..15 over the 4 rows
+        for (int r = 0; r < 4; ++r) {
+          const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + static_cast<std::size_t>(r) * step));
+          lo = _mm_add_epi16(lo, _mm_unpacklo_epi8(v, zero));
+          hi = _mm_add_epi16(hi, _mm_unpackhi_epi8(v, zero));
+        }
+        // lo = B0 G0 R0 B1 G1 R1 B2 G2, hi = R2 B3 G3 R3 (+ 4 bytes past the block, never added).
+        const __m128i v = _mm_add_epi16(lo, _mm_slli_si128(hi, 4));          // lanes 2..5 += R2 B3 G3 R3
+        const __m128i w = _mm_add_epi16(v, _mm_srli_si128(v, 6));            // lanes 0..2 += lanes 3..5
+        const __m128i bgr = _mm_add_epi16(w, _mm_srli_si128(lo, 12));        // lanes 0, 1 += B2, G2
+        const __m128i avg = _mm_srli_epi16(_mm_add_epi16(bgr, _mm_set1_epi16(kRound)), kShift);
+        const auto bg = static_cast<std::uint32_t>(_mm_cvtsi128_si32(avg));
+        o[0] = static_cast<std::uint8_t>(bg), o[1] = static_cast<std::uint8_t>(bg >> 16);
+        o[2] = static_cast<std::uint8_t>(_mm_extract_epi16(avg, 2));
+        continue;
+      }
+    }
     int sum[kChannels] = {};
     for (int r = 0; r < kBlock; ++r, p += step)
       for (int q = 0; q < kBlock * kChannels; ++q) sum[q % kChannels] += p[q];
-    std::uint8_t* o = out + static_cast<std::size_t>(k) * kChannels;
     for (int c = 0; c < kChannels; ++c) o[c] = static_cast<std::uint8_t>((sum[c] + kRound) >> kShift);
   }
 }
@@ -159,34 +186,68 @@ void ego_warp_maps(const PanoramaSpec& spec, const Eigen::Matrix3d& r_rel, cv::M
   const int gw = (spec.width_px + kStep - 1) / kStep + 1, gh = (spec.height_px + kStep - 2) / kStep + 1;
   std::vector<double> gx(static_cast<std::size_t>(gw * gh)), gy(gx.size());
   const double w = spec.width_px;
+  // direction(j, i) is cos e·cos a, cos e·sin a, sin e: a depends on the grid column only and e on
+  // the grid row only, so their sines and cosines are taken once per column and per row (the same
+  // values, the same products) instead of at every grid point.
+  std::vector<double> cos_a(static_cast<std::size_t>(gw)), sin_a(cos_a.size()), cos_e(static_cast<std::size_t>(gh)),
+      sin_e(cos_e.size());
+  for (int gj = 0; gj < gw; ++gj) {
+    const double a = spec.col_to_azimuth(gj * kStep);
+    cos_a[static_cast<std::size_t>(gj)] = std::cos(a), sin_a[static_cast<std::size_t>(gj)] = std::sin(a);
+  }
+  for (int gi = 0; gi < gh; ++gi) {
+    const double e = spec.row_to_elevation(std::min(gi * kStep, spec.height_px - 1));
+    cos_e[static_cast<std::size_t>(gi)] = std::cos(e), sin_e[static_cast<std::size_t>(gi)] = std::sin(e);
+  }
   for (int gi = 0; gi < gh; ++gi) {
     const int i = std::min(gi * kStep, spec.height_px - 1);
+    const double ce = cos_e[static_cast<std::size_t>(gi)], se = sin_e[static_cast<std::size_t>(gi)];
     for (int gj = 0; gj < gw; ++gj) {
       const int j = gj * kStep;
-      const Eigen::Vector3d d = r_rel * spec.direction(j, i);
+      const Eigen::Vector3d d = r_rel * Eigen::Vector3d(ce * cos_a[static_cast<std::size_t>(gj)], ce * sin_a[static_cast<std::size_t>(gj)], se);
       const double col = spec.azimuth_to_col(std::atan2(d.y(), d.x()));
       const double row = spec.elevation_to_row(std::atan2(d.z(), std::hypot(d.x(), d.y())));
       gx[static_cast<std::size_t>(gi * gw + gj)] = std::remainder(col - j, w);
       gy[static_cast<std::size_t>(gi * gw + gj)] = row - i;
     }
   }
+  // Bilinear interpolation, separated without changing a rounding: the horizontal step of grid row
+  // gi, g(gi, gj)·(1 − fx) + g(gi, gj + 1)·fx, is the same for every pixel row of the cell band, so
+  // it is computed once per grid row (two rows kept: the band's top and bottom), then each pixel is
+  // top·(1 − fy) + bottom·fy as before (both loops vectorise).
+  const int width = spec.width_px;
+  std::array<double, kStep> frac_x{};
+  for (int m = 0; m < kStep; ++m) frac_x[static_cast<std::size_t>(m)] = static_cast<double>(m) / kStep;
+  std::vector<double> rows_x(2 * static_cast<std::size_t>(width)), rows_y(rows_x.size());
+  const auto horizontal = [&](const std::vector<double>& g, int gi, double* out) {
+    const double* grow = g.data() + static_cast<std::size_t>(gi * gw);
+    for (int j0 = 0, gj = 0; j0 < width; j0 += kStep, ++gj) {
+      const double left = grow[gj], right = grow[gj + 1];
+      const int n = std::min(kStep, width - j0);
+      for (int m = 0; m < n; ++m) {
+        const double fx = frac_x[static_cast<std::size_t>(m)];
+        out[j0 + m] = left * (1 - fx) + right * fx;
+      }
+    }
+  };
+  int band = -1;  // grid row whose horizontal step is in the first half of rows_x / rows_y
   for (int i = 0; i < spec.height_px; ++i) {
     auto* mx = mapx.ptr<float>(i);
     auto* my = mapy.ptr<float>(i);
     const int gi = std::min(i / kStep, gh - 2);
     const int i0 = gi * kStep, i1 = std::min((gi + 1) * kStep, spec.height_px - 1);
     const double fy = i1 > i0 ? static_cast<double>(i - i0) / (i1 - i0) : 0.0;
-    for (int j = 0; j < spec.width_px; ++j) {
-      const int gj = j / kStep;
-      const double fx = static_cast<double>(j - gj * kStep) / kStep;
-      const auto at = [&](const std::vector<double>& g, int r, int c) { return g[static_cast<std::size_t>(r * gw + c)]; };
-      const auto lerp2 = [&](const std::vector<double>& g) {
-        const double top = at(g, gi, gj) * (1 - fx) + at(g, gi, gj + 1) * fx;
-        const double bottom = at(g, gi + 1, gj) * (1 - fx) + at(g, gi + 1, gj + 1) * fx;
-        return top * (1 - fy) + bottom * fy;
-      };
-      mx[j] = static_cast<float>(j + lerp2(gx));
-      my[j] = static_cast<float>(i + lerp2(gy));
+    if (gi != band) {
+      for (auto [g, rows] : {std::pair{&gx, &rows_x}, std::pair{&gy, &rows_y}}) {
+        horizontal(*g, gi, rows->data());
+        horizontal(*g, gi + 1, rows->data() + width);
+      }
+      band = gi;
+    }
+    const double *top_x = rows_x.data(), *bottom_x = top_x + width, *top_y = rows_y.data(), *bottom_y = top_y + width;
+    for (int j = 0; j < width; ++j) {
+      mx[j] = static_cast<float>(j + (top_x[j] * (1 - fy) + bottom_x[j] * fy));
+      my[j] = static_cast<float>(i + (top_y[j] * (1 - fy) + bottom_y[j] * fy));
     }
   }
 }
