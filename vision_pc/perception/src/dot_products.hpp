@@ -2,7 +2,9 @@
 // Row dot products of Motion2D's normal equations (internal to the perception library).
 #include <array>
 #include <cstddef>
+#if defined(__SSE2__)
 #include <emmintrin.h>  // SSE2: the x86-64 baseline, no -march needed
+#endif
 
 namespace panohead::perception {
 
@@ -14,6 +16,20 @@ namespace panohead::perception {
 // sum are the same IEEE operations as the scalar loop's (SSE2 has no FMA to contract into).
 template <int N>
 inline void dots(const float* __restrict a, const std::array<const float*, N>& b, std::size_t n, float* out) {
+#if !defined(__SSE2__)
+  // Other targets (an ARM board): the same partial sums in the same order, in a plain loop.
+  float acc[N][8] = {};
+  std::size_t t = 0;
+  for (; t + 8 <= n; t += 8)
+    for (int m = 0; m < N; ++m)
+      for (int l = 0; l < 8; ++l) acc[m][l] += a[t + l] * b[static_cast<std::size_t>(m)][t + l];
+  for (int m = 0; m < N; ++m) {
+    float sum = 0.f;
+    for (std::size_t u = t; u < n; ++u) sum += a[u] * b[static_cast<std::size_t>(m)][u];
+    for (float v : acc[m]) sum += v;
+    out[m] = sum;
+  }
+#else
   __m128 lo[N], hi[N];
   for (int m = 0; m < N; ++m) lo[m] = _mm_setzero_ps(), hi[m] = _mm_setzero_ps();
   std::size_t t = 0;
@@ -34,6 +50,7 @@ inline void dots(const float* __restrict a, const std::array<const float*, N>& b
     for (float v : partial) sum += v;
     out[m] = sum;
   }
+#endif
 }
 
 }  // namespace panohead::perception

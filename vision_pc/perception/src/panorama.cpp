@@ -4,7 +4,9 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#if defined(__SSE2__)
 #include <emmintrin.h>  // SSE2: the x86-64 baseline, no -march needed
+#endif
 #include <numbers>
 #include <utility>
 #include <opencv2/imgproc.hpp>
@@ -104,6 +106,7 @@ void block_average(const cv::Mat& src, const PanoramaMap& map, cv::Mat& panorama
     const std::int32_t k = map.block_order[b];
     const std::uint8_t* p = block_start(b);
     std::uint8_t* o = out + static_cast<std::size_t>(k) * kChannels;
+#if defined(__SSE2__)
     if constexpr (kChannels == 3 && kLevel == 2) {
       // The configured case (BGR, 4×4 blocks) in SSE2: each block row's 12 bytes as one 16-byte
       // load (unless the last row's would read past the frame), widened to 16-bit sums of the 4
@@ -128,6 +131,7 @@ void block_average(const cv::Mat& src, const PanoramaMap& map, cv::Mat& panorama
         continue;
       }
     }
+#endif
     int sum[kChannels] = {};
     for (int r = 0; r < kBlock; ++r, p += step)
       for (int q = 0; q < kBlock * kChannels; ++q) sum[q % kChannels] += p[q];

@@ -5,7 +5,9 @@
 #include <array>
 #include <cstdint>
 #include <cstring>
+#if defined(__SSE2__)
 #include <emmintrin.h>  // SSE2: the x86-64 baseline, no -march needed
+#endif
 #include <limits>
 #include <span>
 #include <utility>
@@ -137,8 +139,10 @@ void carry_stack_frames(std::span<const cv::Mat> gray_src, std::span<cv::Mat> gr
   const auto mask_step = static_cast<std::int32_t>(first_mask ? first_mask->step[0] : 0);
   constexpr float kUnseen = std::numeric_limits<float>::quiet_NaN();
   RowTaps t(static_cast<std::size_t>(w));
+#if defined(__SSE2__)
   const __m128 gain4 = _mm_set1_ps(gain), offset4 = _mm_set1_ps(offset), unseen4 = _mm_set1_ps(kUnseen);
   const __m128i zero = _mm_setzero_si128();
+#endif
   for (int i = 0; i < h; ++i) {
     const auto* pxy = xy.ptr<std::int16_t>(i);
     const auto* pf = frac.ptr<std::uint16_t>(i);
@@ -166,6 +170,7 @@ void carry_stack_frames(std::span<const cv::Mat> gray_src, std::span<cv::Mat> gr
         // One pass in SSE2 (GCC vectorised the sample and the select only as two loops, storing
         // and reloading `out`): the same products and sums in the same order, then the select.
         int m = 0;
+#if defined(__SSE2__)
         for (; m + 4 <= n; m += 4) {
           const __m128 s01 = _mm_add_ps(_mm_mul_ps(_mm_loadu_ps(a + m), _mm_loadu_ps(w0 + m)),
                                         _mm_mul_ps(_mm_loadu_ps(b + m), _mm_loadu_ps(w1 + m)));
@@ -178,6 +183,7 @@ void carry_stack_frames(std::span<const cv::Mat> gray_src, std::span<cv::Mat> gr
           const __m128 unseen = _mm_castsi128_ps(_mm_cmpeq_epi32(seen32, zero));
           _mm_storeu_ps(out + m, _mm_or_ps(_mm_andnot_ps(unseen, value), _mm_and_ps(unseen, unseen4)));
         }
+#endif
         for (; m < n; ++m) {
           const float sample = a[m] * w0[m] + b[m] * w1[m] + c[m] * w2[m] + e[m] * w3[m];
           out[m] = seen[m] ? gain * sample + offset : kUnseen;

@@ -140,6 +140,12 @@ inline Motion2dResult golden_fit() {
 // The fit of ea99511 (plain-loop dots) on this input, to the last bit: the SSE dots must not
 // change a single rounding.
 TEST(Motion2d, FitIsBitIdenticalToTheScalarNormalEquations) {
+#if !defined(__SSE2__)
+  // The bits were recorded on x86-64 with SSE2. Built with __SSE2__ undefined there, the gain
+  // differs in its last bits while the dots stay bit-identical (SseDotsAreBitIdenticalToThePlainLoop
+  // passes): the rest of the fit (Eigen's scalar path) rounds differently.
+  GTEST_SKIP() << "golden bits recorded on x86-64 with SSE2; without it the fit's other code rounds differently";
+#endif
   const Motion2dResult r = golden_fit();
   ASSERT_TRUE(r.ok);
   const std::array<double, 6> a = {0x1.a65d08d45054cp+1, 0x1.06bbf4b5707b1p-9, 0x1.519de5cda426ap-15,
