@@ -11,13 +11,10 @@ namespace panohead::perception {
 // out[m] = Σ_t a[t]·b[m][t] for N arrays b[m] in one pass over a. Each sum keeps 8 independent
 // partial sums (element t goes to partial t mod 8, in t order), then adds the tail t ≥ 8·⌊n/8⌋ in
 // order and the 8 partials in order: a fixed summation order, so the result does not depend on
-// how the loop is vectorised. The partials are held in SSE registers (GCC's own vectorisation of
-// the plain loop kept them in a stack array: a store and reload per step, perf); a product and a
-// sum are the same IEEE operations as the scalar loop's (SSE2 has no FMA to contract into).
+// how the loop is vectorised. This plain loop is dots() on targets without SSE2 and its reference
+// (bit for bit) in the tests.
 template <int N>
-inline void dots(const float* __restrict a, const std::array<const float*, N>& b, std::size_t n, float* out) {
-#if !defined(__SSE2__)
-  // Other targets (an ARM board): the same partial sums in the same order, in a plain loop.
+inline void dots_plain(const float* __restrict a, const std::array<const float*, N>& b, std::size_t n, float* out) {
   float acc[N][8] = {};
   std::size_t t = 0;
   for (; t + 8 <= n; t += 8)
@@ -29,6 +26,15 @@ inline void dots(const float* __restrict a, const std::array<const float*, N>& b
     for (float v : acc[m]) sum += v;
     out[m] = sum;
   }
+}
+
+// dots_plain's sums with the partials held in SSE registers (GCC's own vectorisation of the plain
+// loop kept them in a stack array: a store and reload per step, perf); a product and a sum are the
+// same IEEE operations as the plain loop's (SSE2 has no FMA to contract into).
+template <int N>
+inline void dots(const float* __restrict a, const std::array<const float*, N>& b, std::size_t n, float* out) {
+#if !defined(__SSE2__)
+  dots_plain<N>(a, b, n, out);  // other targets (an ARM board)
 #else
   __m128 lo[N], hi[N];
   for (int m = 0; m < N; ++m) lo[m] = _mm_setzero_ps(), hi[m] = _mm_setzero_ps();

@@ -157,23 +157,6 @@ TEST(Motion2d, FitIsBitIdenticalToTheScalarNormalEquations) {
   EXPECT_EQ(r.inlier_ratio, 0x1.fb090c6960f89p-1);
 }
 
-// The plain loop dots() replaced: 8 partial sums (element t in partial t mod 8), the tail, then the
-// partials in order.
-template <int N>
-void scalar_dots(const float* a, const std::array<const float*, N>& b, std::size_t n, float* out) {
-  float acc[N][8] = {};
-  std::size_t t = 0;
-  for (; t + 8 <= n; t += 8)
-    for (int m = 0; m < N; ++m)
-      for (int l = 0; l < 8; ++l) acc[m][l] += a[t + l] * b[static_cast<std::size_t>(m)][t + l];
-  for (int m = 0; m < N; ++m) {
-    float sum = 0.f;
-    for (std::size_t u = t; u < n; ++u) sum += a[u] * b[static_cast<std::size_t>(m)][u];
-    for (float v : acc[m]) sum += v;
-    out[m] = sum;
-  }
-}
-
 TEST(Motion2d, SseDotsAreBitIdenticalToThePlainLoop) {
   cv::RNG rng(9);
   for (const std::size_t n : {0u, 1u, 7u, 8u, 9u, 31u, 360u, 361u, 727u}) {
@@ -188,9 +171,9 @@ TEST(Motion2d, SseDotsAreBitIdenticalToThePlainLoop) {
       }
       float got4[4], want4[4], got1[1], want1[1];
       dots<4>(a.data(), {b0.data(), b1.data(), b2.data(), b3.data()}, n, got4);
-      scalar_dots<4>(a.data(), {b0.data(), b1.data(), b2.data(), b3.data()}, n, want4);
+      dots_plain<4>(a.data(), {b0.data(), b1.data(), b2.data(), b3.data()}, n, want4);
       dots<1>(a.data(), {b3.data()}, n, got1);
-      scalar_dots<1>(a.data(), {b3.data()}, n, want1);
+      dots_plain<1>(a.data(), {b3.data()}, n, want1);
       EXPECT_EQ(std::memcmp(got4, want4, sizeof got4), 0) << "n " << n << " trial " << trial;
       EXPECT_EQ(std::memcmp(got1, want1, sizeof got1), 0) << "n " << n << " trial " << trial;
       if (trial == 3 && n > 2) {
