@@ -570,6 +570,7 @@ def load_scenario(path: str | Path, rig: Rig | None = None) -> Scenario:
     for f in range(frames):   # evaluate every scripted head pose once: fail now, not mid-render
         check_head_limits(head(sc.stamp_s(f)), f"{path}: 'head' at frame {f}")
     check_inside_room(sc)
+    check_no_interpenetration(sc)
     return sc
 
 
@@ -608,6 +609,52 @@ def check_inside_room(sc: Scenario, tolerance_m: float = 0.01) -> None:
                             f"{sc.path}: object '{o.name}' (id {o.id}) leaves the room at frame {frame} "
                             f"(t = {sc.stamp_s(frame):.2f} s): {name} = {bad:.3f} m is outside the room's "
                             f"[{lo[axis] + tolerance_m:.3f}, {hi[axis] - tolerance_m:.3f}] m")
+
+
+def _core_segment(part: Part, R: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, float] | None:
+    """A round part as the segment its surface is `radius` around (a sphere: one point); None for
+    boxes and quads, which the interpenetration check leaves out."""
+    if part.type not in (native.SPHERE, native.CAPSULE):
+        return None
+    Rp, c = R @ part.offset_R, p + R @ part.offset_p
+    half = 0.0 if part.type == native.SPHERE else part.size[1]
+    return c - Rp[:, 2] * half, c + Rp[:, 2] * half, part.size[0]
+
+
+def _segment_distance(a0, a1, b0, b1) -> float:
+    """Shortest distance between segments a0a1 and b0b1 (either may be a point)."""
+    u, v, w = a1 - a0, b1 - b0, a0 - b0
+    uu, uv, vv, uw, vw = u @ u, u @ v, v @ v, u @ w, v @ w
+    den = uu * vv - uv * uv
+    s = np.clip((uv * vw - vv * uw) / den, 0.0, 1.0) if den > 1e-12 else 0.0
+    t = np.clip((uv * s + vw) / vv, 0.0, 1.0) if vv > 1e-12 else 0.0
+    s = np.clip((uv * t - uw) / uu, 0.0, 1.0) if uu > 1e-12 else 0.0   # s again for the clipped t
+    return float(np.linalg.norm(a0 + s * u - b0 - t * v))
+
+
+def check_no_interpenetration(sc: Scenario, tolerance_m: float = 0.005, substeps: int = 4) -> None:
+    """No moving object passes through another one (round parts: spheres and capsules).
+
+    The renderer would draw an arm swinging through its own torso, and the ground truth would score
+    its centre where the body hides it: refuse the scenario instead. Checked at every frame and
+    `substeps` times in between (a swing can pass through and out within one frame interval)."""
+    times = [sc.stamp_s(0) + k / (sc.fps * substeps) for k in range((sc.frames - 1) * substeps + 1)]
+    for i, a in enumerate(sc.objects):
+        for b in sc.objects[i + 1:]:
+            for t in times:
+                (Ra, pa), (Rb, pb) = a.pose(t), b.pose(t)
+                for pa_ in a.parts:
+                    sa = _core_segment(pa_, Ra, pa)
+                    for pb_ in b.parts:
+                        sb = _core_segment(pb_, Rb, pb)
+                        if sa is None or sb is None:
+                            continue
+                        gap = _segment_distance(sa[0], sa[1], sb[0], sb[1]) - sa[2] - sb[2]
+                        if gap < -tolerance_m:
+                            raise ScenarioError(
+                                f"{sc.path}: objects '{a.name}' (id {a.id}) and '{b.name}' (id {b.id}) "
+                                f"pass through each other at t = {t:.3f} s (frame {t * sc.fps:.2f}): "
+                                f"{-gap:.3f} m deep")
 
 
 # ---- the world at one instant ----------------------------------------------------------------

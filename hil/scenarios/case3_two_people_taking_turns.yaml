@@ -5,6 +5,11 @@
 # version's 1.0 s period was a multiple of the 6 fps frame interval, so the arm came back to its rest
 # pose every third frame and held the same pose on frames 1-2, 4-5 of every period, which no real
 # waving arm does.
+# The shoulder pivot is 0.27 m to the person's right of the body axis (the arm's 0.05 m radius clears
+# the 0.2 m body), and the arm swings fore and aft beside the body. Until session 7 the pivot was
+# 0.3 m straight in front of the body axis: swung back, the arm passed through the torso (0.058 m
+# deep a quarter frame in; the loader's interpenetration check now refuses that), and the ground truth
+# scored its centre where the body hid it.
 base: _room.yaml
 name: case3_two_people_taking_turns
 description: two people at 2.0 m (azimuth +50 and -50 deg) waving arms in turns of 1.5 s
@@ -17,7 +22,7 @@ objects:
   - id: 21
     name: arm_left
     shape: {type: capsule, radius_m: 0.05, length_m: 0.55, material: skin}
-    motion: {type: swing, pivot_m: [1.10, 1.30, 0.05], offset_m: [0, 0, -0.30], axis: [0.766, -0.643, 0], amplitude_deg: 60, rest_deg: -10, period_s: 0.75, active_s: [[0.0, 1.5], [3.0, 4.5]]}
+    motion: {type: swing, pivot_m: [1.0788, 1.7057, 0.05], offset_m: [0, 0, -0.30], axis: [0.766, -0.643, 0], amplitude_deg: 60, rest_deg: -10, period_s: 0.75, active_s: [[0.0, 1.5], [3.0, 4.5]]}
   - id: 22
     name: person_right
     shape: {type: person, height_m: 1.70, radius_m: 0.2, material: shirt_blue}
@@ -25,4 +30,4 @@ objects:
   - id: 23
     name: arm_right
     shape: {type: capsule, radius_m: 0.05, length_m: 0.55, material: skin}
-    motion: {type: swing, pivot_m: [1.10, -1.30, 0.03], offset_m: [0, 0, -0.30], axis: [0.766, 0.643, 0], amplitude_deg: 60, rest_deg: 10, period_s: 0.75, active_s: [[1.5, 3.0], [4.5, 6.0]]}
+    motion: {type: swing, pivot_m: [1.4924, -1.3585, 0.03], offset_m: [0, 0, -0.30], axis: [0.766, 0.643, 0], amplitude_deg: 60, rest_deg: 10, period_s: 0.75, active_s: [[1.5, 3.0], [4.5, 6.0]]}

@@ -128,12 +128,37 @@ BASE = f"base: {SCEN / '_room.yaml'}\nname: t\nframes: 3\n"
      r"times_s' must be strictly increasing"),
     ("objects: [{id: 33, name: walker, shape: {type: sphere, radius_m: 0.2, material: ball}, motion: {type: waypoints, times_s: [0, 0.4], positions_m: [[3, 0, 0], [4.5, 0, 0]]}}]\n",
      r"object 'walker' \(id 33\) leaves the room at frame 2 \(t = 0.33 s\): x = 4\.\d+ m is outside the room's \[-3.000, 4.000\] m"),
+    # an arm hung in front of a body and swung back passes through it (case 3 until session 7)
+    ("objects: [{id: 34, name: body, shape: {type: person, height_m: 1.7, radius_m: 0.2, material: ball}, motion: {type: static, position_m: [2, 0, -0.4]}},"
+     " {id: 35, name: arm, shape: {type: capsule, radius_m: 0.05, length_m: 0.5, material: ball}, motion: {type: swing, pivot_m: [1.72, 0, 0.0],"
+     " offset_m: [0, 0, -0.3], axis: [0, -1, 0], amplitude_deg: 60, period_s: 1.0}}]\n",
+     r"objects 'body' \(id 34\) and 'arm' \(id 35\) pass through each other at t = 0\.\d+ s \(frame \d\.\d\d\): 0\.\d+ m deep"),
 ])
 def test_bad_scenarios_name_file_and_key(tmp_path, extra, message):
     p = _write(tmp_path, BASE + extra)
     with pytest.raises(ScenarioError, match=message) as e:
         load_scenario(p)
     assert str(p) in str(e.value) or "s.yaml" in str(e.value)
+
+
+def test_segment_distance_matches_dense_sampling():
+    """The interpenetration check's closest distance between two segments, against the minimum over
+    a dense grid of point pairs (crossing, parallel, skew, end-to-end, and a point as one segment)."""
+    from hil.render.scene import _segment_distance
+    rng = np.random.default_rng(7)
+    cases = [(np.array(a, float), np.array(b, float), np.array(c, float), np.array(d, float)) for a, b, c, d in [
+        ([0, 0, 0], [1, 0, 0], [0.5, -1, 0.3], [0.5, 1, 0.3]),     # skew, closest inside both: 0.3
+        ([0, 0, 0], [1, 0, 0], [0, 0.2, 0], [1, 0.2, 0]),          # parallel
+        ([0, 0, 0], [1, 0, 0], [2, 0.5, 0], [3, 1, 0]),            # closest at two ends
+        ([0, 0, 0], [0, 0, 0], [1, -1, 0], [1, 1, 0]),             # a point and a segment
+    ]] + [tuple(rng.uniform(-1, 1, (4, 3))) for _ in range(20)]
+    s = np.linspace(0, 1, 401)
+    for a0, a1, b0, b1 in cases:
+        pa, pb = a0 + s[:, None] * (a1 - a0), b0 + s[:, None] * (b1 - b0)
+        dense = np.sqrt(((pa[:, None, :] - pb[None, :, :]) ** 2).sum(-1)).min()
+        got = _segment_distance(a0, a1, b0, b1)
+        assert got <= dense + 1e-9 and got == pytest.approx(dense, abs=5e-3)
+    assert _segment_distance(*cases[0]) == pytest.approx(0.3)
 
 
 def test_moving_means_moved_since_the_previous_frame(tmp_path, small):
@@ -186,26 +211,30 @@ def test_motion_blur_smears_only_movers(small):
         assert np.median(diff[static]) <= 4
 
 
-def test_visible_part_is_where_the_cameras_see_the_object(small):
+def test_visible_part_is_where_the_cameras_see_the_object(tmp_path, small):
     """The ground truth's `visible` centroid (hit points of the object's pixels, both cameras) is
     the object's own direction when all of it is in view, and away from its centre when part of it
-    is hidden: case 3's arm raised behind the torso (frame 1) shows only its shoulder end, 3.5 deg
-    above its centre from F2, while hanging (frame 0) its visible centroid is within 1.5 deg."""
-    sc = load_scenario(SCEN / "case3_two_people_taking_turns.yaml")
+    is hidden: a ball half behind a person (frame 0) shows its far side, ≈ 3 deg beyond its centre
+    from F2, while in the open (frame 1) its visible centroid is within 1 deg."""
+    sc = load_scenario(_write(tmp_path, BASE.replace("frames: 3", "frames: 2") + (
+        "objects:\n"
+        "  - {id: 34, name: body, shape: {type: person, height_m: 1.7, radius_m: 0.2, material: shirt_red},"
+        " motion: {type: static, position_m: [2.0, 0, -0.4]}}\n"
+        "  - {id: 35, name: ball, shape: {type: sphere, radius_m: 0.3, material: ball}, motion: {type: waypoints,"
+        " times_s: [0, 0.2], positions_m: [[3.0, 0.25, -0.3], [3.0, 1.2, -0.3]]}}\n")))
 
-    def arm(index):
-        f = small.render_frame(sc, index)
-        return next(o for o in f.objects if o["id"] == 21)
+    def ball(index):
+        return next(o for o in small.render_frame(sc, index).objects if o["id"] == 35)
 
     def gap_deg(o):
         v = o["visible"]
         return math.degrees(math.hypot((v["azimuth_rad"] - o["azimuth_rad"]) * math.cos(o["elevation_rad"]),
                                        v["elevation_rad"] - o["elevation_rad"]))
 
-    hanging, raised = arm(0), arm(1)
-    assert gap_deg(hanging) < 1.5
-    assert gap_deg(raised) > 3.0
-    assert raised["visible"]["elevation_rad"] > raised["elevation_rad"]   # the shoulder end, above
+    hidden, open_ = ball(0), ball(1)
+    assert gap_deg(open_) < 1.0
+    assert gap_deg(hidden) > 2.0
+    assert hidden["visible"]["azimuth_rad"] > hidden["azimuth_rad"]   # the side away from the person
     # The points seen lie on the surface facing the cameras: nearer than the centre.
-    assert raised["visible"]["depth_m"] < raised["depth_m"]
-    assert hanging["visible"]["depth_m"] < hanging["depth_m"]
+    assert hidden["visible"]["depth_m"] < hidden["depth_m"]
+    assert open_["visible"]["depth_m"] < open_["depth_m"]
