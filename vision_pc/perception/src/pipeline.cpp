@@ -71,6 +71,7 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
   if (s.illumination_event_ratio > 0 && s.illumination_event_ratio < 1.5)
     seg.fail("illumination_event_ratio", "must be 0 (off) or at least 1.5 (the frame-to-frame spread of σ)");
   s.bootstrap = seg.boolean("bootstrap", s.bootstrap);
+  s.relabel_by_differencing = seg.boolean("relabel_by_differencing", s.relabel_by_differencing);
 
   const auto m = root.section("matching");
   c.match.max_gap_rad = m.number("max_gap_deg", 0.1, 10.0, c.match.max_gap_rad / kDeg) * kDeg;

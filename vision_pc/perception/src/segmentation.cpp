@@ -452,6 +452,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   // and frame t is decided against the still samples of the two, by the tests below.
   const bool bootstrap = config_.bootstrap && stack_.size() == 2 && config_.min_history > 2;
   if (bootstrap) label_first_frames(seen_gray);
+  else if (config_.relabel_by_differencing && stack_.size() >= 2) relabel_missed_movers(seen_gray);
 
   // 4. Background median (selective) and normalised residual.
   score_ = cv::Mat::zeros(gray.size(), CV_32FC1);
@@ -729,11 +730,8 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   return regions;
 }
 
-void MotionSegmenter::label_first_frames(const cv::Mat& cur) {
-  // stack_[0] = frame t−1, stack_[1] = frame t−2, both carried into frame t. Noise: robust σ of the
-  // t − (t−1) difference; a pair differs where |a − b| > threshold·√(σ_d² + (δ·|∇I|)²).
+double MotionSegmenter::difference_sigma(const cv::Mat& cur) const {
   const cv::Mat& f1 = stack_[0].gray;
-  const cv::Mat& f0 = stack_[1].gray;
   std::vector<float> diffs;
   diffs.reserve(cur.total() / 4);
   for (int i = 0; i < cur.rows; i += 2) {
@@ -744,33 +742,41 @@ void MotionSegmenter::label_first_frames(const cv::Mat& cur) {
       if (d == d) diffs.push_back(d);
     }
   }
-  const double sigma_d = mad_sigma(diffs, config_.motion.min_sigma);
+  return mad_sigma(diffs, config_.motion.min_sigma);
+}
+
+cv::Mat MotionSegmenter::differs_from_both(const cv::Mat& mid, const cv::Mat& a, const cv::Mat& b, double sigma_d) const {
+  // A pair differs where |x − y| > threshold·√(σ_d² + (δ·|∇I|)²), |∇I| of frame t.
   const auto s2 = static_cast<float>(sigma_d * sigma_d);
   const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
   const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
-  cv::Mat m0 = cv::Mat::zeros(cur.size(), CV_8UC1), m1 = m0.clone();
-  for (int i = 0; i < cur.rows; ++i) {
-    const float* c = cur.ptr<float>(i);
-    const float* a = f0.ptr<float>(i);
-    const float* b = f1.ptr<float>(i);
+  cv::Mat m = cv::Mat::zeros(mid.size(), CV_8UC1);
+  for (int i = 0; i < mid.rows; ++i) {
+    const float* x = mid.ptr<float>(i);
+    const float* y = a.ptr<float>(i);
+    const float* z = b.ptr<float>(i);
     const float* g2 = gradient_noise_.ptr<float>(i);
-    auto* o0 = m0.ptr<std::uint8_t>(i);
-    auto* o1 = m1.ptr<std::uint8_t>(i);
-    for (int j = 0; j < cur.cols; ++j) {
+    auto* o = m.ptr<std::uint8_t>(i);
+    for (int j = 0; j < mid.cols; ++j) {
       const float lim = thr2 * (s2 + delta2 * g2[j]);
-      const float d01 = a[j] - b[j], d0c = a[j] - c[j], d1c = b[j] - c[j];
-      // NaN (unseen) compares false: not labelled moving.
-      o0[j] = d01 * d01 > lim && d0c * d0c > lim ? 255 : 0;
-      o1[j] = d01 * d01 > lim && d1c * d1c > lim ? 255 : 0;
+      const float dy = x[j] - y[j], dz = x[j] - z[j];
+      o[j] = dy * dy > lim && dz * dz > lim ? 255 : 0;  // NaN (unseen) compares false: not moving
     }
   }
-  for (cv::Mat* m : {&m0, &m1}) {
-    clean_mask(*m, config_.close_px, config_.open_px);
-    if (config_.moving_dilate_px > 0) {
-      const int k = 2 * config_.moving_dilate_px + 1;
-      cv::dilate(*m, *m, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
-    }
+  clean_mask(m, config_.close_px, config_.open_px);
+  if (config_.moving_dilate_px > 0) {
+    const int k = 2 * config_.moving_dilate_px + 1;
+    cv::dilate(m, m, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
   }
+  return m;
+}
+
+void MotionSegmenter::label_first_frames(const cv::Mat& cur) {
+  // stack_[0] = frame t−1, stack_[1] = frame t−2, both carried into frame t.
+  const cv::Mat& f1 = stack_[0].gray;
+  const cv::Mat& f0 = stack_[1].gray;
+  const double sigma_d = difference_sigma(cur);
+  const cv::Mat m0 = differs_from_both(f0, f1, cur, sigma_d), m1 = differs_from_both(f1, f0, cur, sigma_d);
   cv::bitwise_or(stack_[1].moving, m0, stack_[1].moving);
   cv::bitwise_or(stack_[0].moving, m1, stack_[0].moving);
   // The held background took both frames whole: where t−1 moved it is t−2's value if that was
@@ -789,6 +795,26 @@ void MotionSegmenter::label_first_frames(const cv::Mat& cur) {
         hp[j] = a[j];
         ha[j] = 1;
       }
+    }
+  }
+}
+
+void MotionSegmenter::relabel_missed_movers(const cv::Mat& cur) {
+  // Stored t−1 (stack_[0]) is marked moving where it differs from both t−2 and t: a mover that its
+  // decision missed (an oscillating arm) would otherwise enter the selective median as still, and
+  // a background of its copies hides it from then on. Where the held background took that sample
+  // it holds no still value now (the one before is overwritten; an older stored sample need not
+  // be still either: case 2's first frames hold a far person's copy).
+  const cv::Mat m = differs_from_both(stack_[0].gray, stack_[1].gray, cur, difference_sigma(cur));
+  for (int i = 0; i < cur.rows; ++i) {
+    const auto* o = m.ptr<std::uint8_t>(i);
+    auto* mv = stack_[0].moving.ptr<std::uint8_t>(i);
+    float* hp = held_.ptr<float>(i);
+    const std::uint8_t* ha = held_age_.ptr<std::uint8_t>(i);
+    for (int j = 0; j < cur.cols; ++j) {
+      if (!o[j] || mv[j]) continue;
+      mv[j] = 255;
+      if (ha[j] == 0) hp[j] = kUnseen;  // held from t−1
     }
   }
 }

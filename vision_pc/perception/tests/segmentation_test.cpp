@@ -536,6 +536,32 @@ TEST(Segmentation, SlowMoverIsNotPulledBackByItsOwnStoredCopy) {
   EXPECT_GE(close, 6) << "frames 6-13 with a region within 1.5 deg of the disk";
 }
 
+TEST(Segmentation, MoverOscillatingInPlaceIsNotHeldAsBackground) {
+  // A textured disk (r 4°) swinging ±3° about 30° with a 4.5-frame period (hil.eval case 3's arm:
+  // 0.75 s at 6 fps) covers its inner pixels in most stored frames. Where a decision misses it,
+  // the sample is stored as still and the held background takes it: the background there is the
+  // disk. Stored t−1 differing from both t−2 and t is relabelled moving and the held value it gave
+  // is dropped, so the disk is found in every frame 6–39 (15 of 34 without).
+  World w;
+  const auto found = [&](bool relabel) {
+    SegmentationConfig c;
+    c.relabel_by_differencing = relabel;
+    MotionSegmenter seg(w.spec, w.valid, c);
+    int n = 0;
+    for (int t = 0; t < 40; ++t) {
+      const double az_deg = 30 + 3.0 * std::sin(2 * std::numbers::pi * t / 4.5);
+      const auto regions = seg.process(w.frame(Eigen::Matrix3d::Identity(), {{az_deg * kDeg, 5 * kDeg, 4 * kDeg}}),
+                                       Eigen::Matrix3d::Identity(), true);
+      if (t < 6) continue;
+      for (const auto& r : regions) EXPECT_LT(std::fabs(r.azimuth_rad / kDeg - az_deg), 2.0) << "t = " << t;
+      n += regions.size() == 1;
+    }
+    return n;
+  };
+  EXPECT_EQ(found(true), 34);
+  EXPECT_LT(found(false), 30) << "the synthetic swing no longer tells the relabelling apart";
+}
+
 TEST(Segmentation, LocalMisregistrationOfStaticStructureIsNotMotion) {
   // Parallax: a near static object shifts against the far background while the head turns; here a
   // 30°×20° patch of the frame is displaced by 1–2 px relative to the rest, differently every frame.
