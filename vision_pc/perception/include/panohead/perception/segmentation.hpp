@@ -135,8 +135,13 @@ class MotionSegmenter {
   const cv::Mat& last_mask() const { return mask_; }
   const cv::Mat& last_score() const { return score_; }
   void reset();
+  int diag_camera = 0;  // DIAG (temporary)
 
  private:
+  static const char* diag_dir();                                // DIAG
+  void diag_png(const char* name, const cv::Mat& m) const;      // DIAG
+  void diag_f32(const char* name, const cv::Mat& m) const;      // DIAG
+  int diag_frame_ = -1;                                         // DIAG
   void suppress_illumination(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const;
   // `changed`: changed_since_last()'s mask of frame t (the tests below all use the same rule).
   cv::Mat changed_since_last(const cv::Mat& cur, double sigma) const;
@@ -163,6 +168,9 @@ class MotionSegmenter {
   Eigen::Matrix3d last_pose_ = Eigen::Matrix3d::Identity();
   bool last_known_ = false;
   double last_noise_sigma_ = 0.0;  // σ of the last decided frame (0: none yet)
+  int frames_since_carry_ = 1 << 20;  // EXP
+  bool exact_stack_ = false;  // EXP
+  double delta_bg_px_ = 0.5, delta_changed_px_ = 0.5;  // EXP
   AffineIllum seed_{};
   cv::Mat mask_, score_, gradient_noise_;
   std::vector<std::pair<int, int>> sorting_network_;
