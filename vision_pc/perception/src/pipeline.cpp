@@ -10,8 +10,6 @@
 
 #include "panohead/config.hpp"
 #include "panohead/geometry/unwarp.hpp"
-#include <cstdlib>  // DIAG
-#include <fstream>  // DIAG
 
 namespace panohead::perception {
 namespace {
@@ -73,6 +71,7 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
   if (s.illumination_event_ratio > 0 && s.illumination_event_ratio < 1.5)
     seg.fail("illumination_event_ratio", "must be 0 (off) or at least 1.5 (the frame-to-frame spread of σ)");
   s.bootstrap = seg.boolean("bootstrap", s.bootstrap);
+  s.exact_when_still = seg.boolean("exact_when_still", s.exact_when_still);
 
   const auto m = root.section("matching");
   c.match.max_gap_rad = m.number("max_gap_deg", 0.1, 10.0, c.match.max_gap_rad / kDeg) * kDeg;
@@ -174,13 +173,6 @@ Pipeline::Pipeline(const geometry::Rig& rig, const PipelineConfig& config)
       mog2_[i] = std::make_unique<Mog2Segmenter>(spec_, maps_[i].valid, config_.segmentation);
     else
       seg_[i] = std::make_unique<MotionSegmenter>(spec_, maps_[i].valid, config_.segmentation);
-    if (seg_[i]) seg_[i]->diag_camera = i == 0 ? 1 : 3;  // DIAG
-    if (const char* d = std::getenv("PANOHEAD_DIAG_DIR")) {  // DIAG: the unwarp's blocks, for the GT masks
-      const std::string f = std::string(d) + "/cam" + (i == 0 ? "1" : "3") + "/block_xy.i32";
-      std::ofstream o(f, std::ios::binary);
-      cv::Mat b = maps_[i].block_xy.clone();
-      o.write(reinterpret_cast<const char*>(b.data), static_cast<std::streamsize>(b.total() * b.elemSize()));
-    }
   }
 }
 
@@ -479,21 +471,6 @@ FrameResult Pipeline::process(const cv::Mat& bgr1, const cv::Mat& bgr3, std::int
   for (const auto& t : res.tracks) cands.push_back({t.id, t.depth_m, t.speed_rad_s, t.moving});
   res.decision = attention_step(config_.attention, attention_, cands, stamp_ns);
   res.target = res.decision.target;
-  if (const char* d = std::getenv("PANOHEAD_DIAG_DIR")) {  // DIAG: regions, pairs, tracks per frame
-    std::ofstream o(std::string(d) + "/pipeline.txt", std::ios::app);
-    o << "frame " << diag_frame_ << "\n";
-    for (int c = 0; c < 2; ++c)
-      for (const auto& r : res.regions[static_cast<std::size_t>(c)])
-        o << " region cam" << (c ? 3 : 1) << " az " << r.azimuth_rad * 180 / M_PI << " el " << r.elevation_rad * 180 / M_PI
-          << " area " << r.area_px << " bbox " << r.bbox.x << "," << r.bbox.y << "," << r.bbox.width << "," << r.bbox.height << "\n";
-    for (const auto& det : res.detections)
-      o << " pair az " << det.azimuth_rad * 180 / M_PI << " el " << det.elevation_rad * 180 / M_PI << " depth " << det.depth_m
-        << " r1col " << det.r1.col << " r3col " << det.r3.col << "\n";
-    for (const auto& tr : res.tracks)
-      o << " track " << tr.id << " az " << tr.azimuth_rad * 180 / M_PI << " el " << tr.elevation_rad * 180 / M_PI << " seen "
-        << tr.seen_now << " moving " << tr.moving << " stopped " << tr.stopped << " hits " << tr.hits << "\n";
-  }
-  ++diag_frame_;  // DIAG
   res.times.track_ms = elapsed_ms(t0);
   res.times.total_ms = elapsed_ms(t_start);
   return res;

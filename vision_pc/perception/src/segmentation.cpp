@@ -11,10 +11,6 @@
 #include <cmath>
 #include <numeric>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/imgcodecs.hpp>  // DIAG
-#include <cstdio>  // DIAG
-#include <cstdlib>  // DIAG
-#include <fstream>  // DIAG
 
 namespace panohead::perception {
 namespace {
@@ -225,34 +221,14 @@ void MotionSegmenter::reset() {
   held_age_.release();
   last_gray_.release();
   last_noise_sigma_ = 0.0;
+  frames_since_carry_ = kNeverCarried;
+  exact_ = false;
   seed_ = {};
-  frames_since_carry_ = 1 << 20;
 }
 
 namespace {
 constexpr float kUnseen = std::numeric_limits<float>::quiet_NaN();
 }  // namespace
-
-// DIAG-BEGIN (temporary instrumentation, PANOHEAD_DIAG_DIR)
-const char* MotionSegmenter::diag_dir() {
-  static const char* d = std::getenv("PANOHEAD_DIAG_DIR");
-  return d;
-}
-void MotionSegmenter::diag_png(const char* name, const cv::Mat& m) const {
-  if (!diag_dir() || m.empty()) return;
-  char buf[512];
-  std::snprintf(buf, sizeof buf, "%s/cam%d/%06d_%s.png", diag_dir(), diag_camera, diag_frame_, name);
-  cv::imwrite(buf, m);
-}
-void MotionSegmenter::diag_f32(const char* name, const cv::Mat& m) const {
-  if (!diag_dir() || m.empty()) return;
-  char buf[512];
-  std::snprintf(buf, sizeof buf, "%s/cam%d/%06d_%s.f32", diag_dir(), diag_camera, diag_frame_, name);
-  std::ofstream f(buf, std::ios::binary);
-  cv::Mat c = m.isContinuous() ? m : m.clone();
-  f.write(reinterpret_cast<const char*>(c.data), static_cast<std::streamsize>(c.total() * c.elemSize()));
-}
-// DIAG-END
 
 EdgeImages edge_images(const cv::Mat& img) {
   // cv::patchNaNs, not setTo(0, z != z): OpenCV's compare never matches NaN, so that mask was
@@ -306,7 +282,6 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
                                              SegmentationStats* stats) {
   CV_Assert(pano_bgr.type() == CV_8UC3 && pano_bgr.rows == spec_.height_px && pano_bgr.cols == spec_.width_px);
   auto t0 = std::chrono::steady_clock::now();
-  ++diag_frame_;  // DIAG: 0-based frame index
   cv::Mat gray8, gray;
   cv::cvtColor(pano_bgr, gray8, cv::COLOR_BGR2GRAY);
   gray8.convertTo(gray, CV_32F);
@@ -478,15 +453,14 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   // from both other frames. The stored frames get those masks (dilated, as a decision's would be),
   // and frame t is decided against the still samples of the two, by the tests below.
   const bool bootstrap = config_.bootstrap && stack_.size() == 2 && config_.min_history > 2;
-  {  // EXP still δ
-    static const char* ds = std::getenv("PANOHEAD_EXP_DSTILL");
-    const double dstill = ds ? std::atof(ds) : config_.misregistration_px;
-    frames_since_carry_ = still ? std::min(frames_since_carry_ + 1, 1 << 20) : 0;
-    const bool exact_stack = frames_since_carry_ > std::max(config_.history_frames, config_.held_background_frames);
-    delta_bg_px_ = exact_stack && !bootstrap ? dstill : config_.misregistration_px;
-    exact_stack_ = exact_stack && !bootstrap;
-    delta_changed_px_ = still && !bootstrap ? dstill : config_.misregistration_px;
-  }
+  // Exactly registered: no stored sample (stack, held background) was carried, so the alignment
+  // tolerance δ and the parallax test model an error that is not there; they hid a thin mover over
+  // its own stored copy (case 3's arm: its edges are most of its pixels). Not at the bootstrap,
+  // whose two-sample decision relies on δ (with δ = 0 case 2's frame 2 had no decision on its
+  // persons, whose samples then entered the held background as still).
+  frames_since_carry_ = still ? std::min(frames_since_carry_ + 1, kNeverCarried) : 0;
+  exact_ = config_.exact_when_still && !bootstrap &&
+           frames_since_carry_ > std::max(config_.history_frames, config_.held_background_frames);
   if (bootstrap) label_first_frames(seen_gray);
 
   // 4. Background median (selective) and normalised residual.
@@ -495,8 +469,6 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   cv::Mat background(gray.size(), CV_32FC1, cv::Scalar(kUnseen));
   double noise_sigma = config_.motion.min_sigma;  // robust σ of cur − background (grey levels)
   bool illumination_event = false;
-  static const bool exp_undecided = std::getenv("PANOHEAD_EXP_UNDECIDED") != nullptr;  // EXP
-  cv::Mat undecided = cv::Mat::zeros(gray.size(), CV_8UC1);  // EXP
   const bool decided = static_cast<int>(stack_.size()) >= config_.min_history || bootstrap;
   if (decided) {
     cv::Mat residual(gray.size(), CV_32FC1, cv::Scalar(0)), usable(gray.size(), CV_8UC1, cv::Scalar(0));
@@ -576,15 +548,11 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
       float* r = residual.ptr<float>(i);
       float* bg = background.ptr<float>(i);
       auto* u = usable.ptr<std::uint8_t>(i);
-      auto* und = undecided.ptr<std::uint8_t>(i);  // EXP
       for (std::size_t j = 0; j < w; ++j) {
         if (!(c[j] == c[j])) continue;
         const bool use_still = median_n_still_[j] >= need;
         const int n = use_still ? median_n_still_[j] : median_n_all_[j];
-        if (n < need || (bootstrap && !use_still)) {  // bootstrap: moving in both stored frames
-          if (bootstrap && exp_undecided) und[j] = 255;  // EXP
-          continue;
-        }
+        if (n < need || (bootstrap && !use_still)) continue;  // bootstrap: moving in both stored frames
         // Too few still samples (a wide or slow mover covered the pixel in most stored frames, or
         // an object stopped there): the value last seen there while still, if it is at most
         // held_background_frames old; only after that the median of all samples (which learns a
@@ -614,20 +582,11 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     double& sigma = noise_sigma;
     sigma = mad_sigma(scratch, sigma);
     const auto sigma2 = static_cast<float>(sigma * sigma);
-    const auto delta2 = static_cast<float>(delta_bg_px_ * delta_bg_px_);
+    const auto delta2 = static_cast<float>(misregistration_px() * misregistration_px());
     const auto thr = static_cast<float>(config_.threshold);
-    static const bool exp_mingrad = std::getenv("PANOHEAD_EXP_MINGRAD") != nullptr;  // EXP
-    cv::Mat grad_used = gradient_noise_;  // EXP
-    if (exp_mingrad) {  // EXP
-      cv::Mat gb;
-      wrap_gradient_energy(background, gb);
-      grad_used = cv::Mat(gb.size(), CV_32FC1);
-      for (int i = 0; i < gb.rows; ++i)
-        for (int j = 0; j < gb.cols; ++j) grad_used.at<float>(i, j) = std::fmin(gradient_noise_.at<float>(i, j), gb.at<float>(i, j));
-    }
     for (int i = 0; i < gray.rows; ++i) {
       const float* r = residual.ptr<float>(i);
-      const float* g2 = grad_used.ptr<float>(i);
+      const float* g2 = gradient_noise_.ptr<float>(i);
       const auto* u = usable.ptr<std::uint8_t>(i);
       const auto* v = joint.ptr<std::uint8_t>(i);
       float* sc = score_.ptr<float>(i);
@@ -650,33 +609,9 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
                        sigma > config_.illumination_event_ratio * last_noise_sigma_;
     last_noise_sigma_ = sigma;
     illumination_event = event;
-    diag_png("s0raw", mask_);  // DIAG
-    diag_f32("gray", seen_gray);  // DIAG
-    diag_f32("bg", background);  // DIAG
-    diag_f32("score", score_);  // DIAG
-    if (diag_dir()) {  // DIAG: the samples the median read, per stored frame
-      for (std::size_t k = 0; k < stack_.size(); ++k) {
-        char nm[32];
-        std::snprintf(nm, sizeof nm, "stackmv%zu", k);
-        diag_png(nm, stack_[k].moving);
-        std::snprintf(nm, sizeof nm, "stackg%zu", k);
-        diag_f32(nm, stack_[k].gray);
-      }
-      diag_f32("held", held_);
-      diag_png("heldage", held_age_);
-      char buf[512];
-      std::snprintf(buf, sizeof buf, "%s/cam%d/meta.txt", diag_dir(), diag_camera);
-      std::ofstream f(buf, std::ios::app);
-      f << diag_frame_ << " sigma " << sigma << " event " << event << " bootstrap " << bootstrap << " still " << still
-        << " stack " << stack_.size() << "\n";
-    }
-    static const bool exp_nopar = std::getenv("PANOHEAD_EXP_NOPAR_STILL") != nullptr;  // EXP
-    if (config_.parallax_px > 0 && !(exp_nopar && exact_stack_)) suppress_misregistration(seen_gray, background, sigma, mask_);
-    diag_png("s1parallax", mask_);  // DIAG
+    if (config_.parallax_px > 0 && !exact_) suppress_misregistration(seen_gray, background, sigma, mask_);
     if (config_.shadow_ncc > 0) suppress_illumination(seen_gray, background, mask_);
-    diag_png("s2shadow", mask_);  // DIAG
     if (config_.illumination_window_px > 1) suppress_local_illumination(seen_gray, background, sigma, mask_);
-    diag_png("s3localillum", mask_);  // DIAG
   }
   cv::Mat ghosts, fused_ghosts;
   EdgeImages cur_edge, bg_edge;
@@ -685,22 +620,16 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   if (!stack_.empty() && cv::countNonZero(mask_) > 0) changed = changed_since_last(seen_gray, noise_sigma);
   if (config_.ghost_edge_ratio > 0 && cv::countNonZero(mask_) > 0) {
     clean_mask(mask_, config_.close_px, config_.open_px);
-    diag_png("s4clean", mask_);  // DIAG
     cur_edge = edge_images(seen_gray);
     bg_edge = edge_images(background);
     ghosts = remove_ghosts(cur_edge, bg_edge, mask_);
-    diag_png("s5ghost", mask_);  // DIAG
-    diag_png("x_ghosts", ghosts);  // DIAG
   }
-  diag_png("x_changed", changed);  // DIAG
   if (config_.ghost_edge_ratio > 0 && !stack_.empty() && cv::countNonZero(mask_) > 0) {
     if (cur_edge.magnitude.empty()) {
       cur_edge = edge_images(seen_gray);
       bg_edge = edge_images(background);
     }
     fused_ghosts = remove_fused_ghosts(changed, cur_edge, bg_edge, mask_);
-    diag_png("s6fused", mask_);  // DIAG
-    diag_png("x_fused", fused_ghosts);  // DIAG
   }
   // A mover fused to a ghost larger than itself (its own copy, which the first frames stored as
   // still, a few pixels behind) makes the whole region fail the outline test: split such a region
@@ -714,8 +643,6 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
       if (fused_ghosts.empty()) fused_ghosts = parts;
       else cv::bitwise_or(fused_ghosts, parts, fused_ghosts);
     }
-    diag_png("s7rescue", mask_);  // DIAG
-    diag_png("x_rescueparts", parts);  // DIAG
   }
   if (!ghosts.empty()) cv::dilate(ghosts, ghosts, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
   // Static regions leave the output but stay out of the background (they are stored as moving):
@@ -724,16 +651,12 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   cv::Mat stopped;
   if (config_.static_change_share > 0 && !stack_.empty() && cv::countNonZero(mask_) > 0)
     stopped = remove_static_regions(changed, mask_, output_at_last);
-  diag_png("s8static", mask_);  // DIAG
-  diag_png("x_stopped", stopped);  // DIAG
-  diag_png("x_outlast", output_at_last);  // DIAG
   if (stats) stats->residual_ms += elapsed_ms(t0);
 
   t0 = std::chrono::steady_clock::now();
   clean_mask(mask_, config_.close_px, config_.open_px);
   if (config_.vertical_close_px > 1)
     cv::morphologyEx(mask_, mask_, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_RECT, {1, config_.vertical_close_px}));
-  diag_png("s9final", mask_);  // DIAG
   if (!illumination_event) regions = extract_regions(mask_, score_, pano_bgr, spec_, config_.min_area_px);
   if (stats) {
     stats->noise_sigma = decided ? noise_sigma : 0.0;
@@ -747,7 +670,6 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   } else {
     stored_mask = mask_.clone();
   }
-  if (exp_undecided) cv::bitwise_or(stored_mask, undecided, stored_mask);  // EXP
   // A lighting event reports nothing: the output mask (debug images, the annotated video, the next
   // frame's "was a mover at t−1") says so too; the stack still marks what was flagged.
   if (illumination_event) mask_.setTo(0);
@@ -808,8 +730,6 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
       }
     }
   }
-  diag_png("x_stored", stored_mask);  // DIAG
-  diag_png("x_absorbed", ghosts);  // DIAG
   stack_.push_front({seen_gray, stored_mask});
   while (static_cast<int>(stack_.size()) > config_.history_frames) stack_.pop_back();
   last_gray_ = seen_gray;
@@ -836,7 +756,7 @@ void MotionSegmenter::label_first_frames(const cv::Mat& cur) {
   }
   const double sigma_d = mad_sigma(diffs, config_.motion.min_sigma);
   const auto s2 = static_cast<float>(sigma_d * sigma_d);
-  const auto delta2 = static_cast<float>(delta_bg_px_ * delta_bg_px_);
+  const auto delta2 = static_cast<float>(misregistration_px() * misregistration_px());
   const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
   cv::Mat m0 = cv::Mat::zeros(cur.size(), CV_8UC1), m1 = m0.clone();
   for (int i = 0; i < cur.rows; ++i) {
@@ -1042,7 +962,7 @@ cv::Mat MotionSegmenter::changed_since_last(const cv::Mat& cur, double sigma) co
   // changed: nothing says the same thing was there. CV_8UC1, 255 = changed.
   const cv::Mat& prev = stack_.front().gray;
   const auto sigma2 = static_cast<float>(sigma * sigma);
-  const auto delta2 = static_cast<float>(delta_changed_px_ * delta_changed_px_);
+  const auto delta2 = static_cast<float>(misregistration_px() * misregistration_px());
   const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
   cv::Mat changed(cur.size(), CV_8UC1);
   for (int i = 0; i < cur.rows; ++i) {
@@ -1185,7 +1105,7 @@ void MotionSegmenter::suppress_local_illumination(const cv::Mat& cur, const cv::
   const cv::Mat before = mask.clone();
   const auto sigma2 = sigma * sigma;
   const double fit_limit2 = config_.illumination_fit_sigma * config_.illumination_fit_sigma * sigma2;
-  const auto delta2 = static_cast<float>(delta_bg_px_ * delta_bg_px_);
+  const auto delta2 = static_cast<float>(misregistration_px() * misregistration_px());
   const auto thr2 = static_cast<float>(config_.threshold * config_.threshold * sigma2);
   const double rmax = config_.shadow_ratio_max;
   const auto wrap = [w](int x) { return ((x % w) + w) % w; };
@@ -1266,6 +1186,39 @@ void MotionSegmenter::suppress_local_illumination(const cv::Mat& cur, const cv::
   }
 }
 
+namespace {
+// Whether a background 5×5 window shifted by one pixel (8 neighbours) correlates with frame t's
+// window at (i, j) better than `ncc`, the unshifted one (mean_cur, var_cur: frame t's window).
+// Sums as in suppress_illumination (reflect-101 border, unseen samples 0 in both images).
+bool texture_moved(const cv::Mat& cur, const cv::Mat& background, int i, int j, float ncc, float mean_cur, float var_cur) {
+  constexpr int kRadius = 2;
+  constexpr double kScale = 1.0 / ((2 * kRadius + 1) * (2 * kRadius + 1));
+  const int w = cur.cols, h = cur.rows;
+  const auto reflect = [](int x, int n) { return x < 0 ? -x : (x >= n ? 2 * n - 2 - x : x); };
+  for (int sy = -1; sy <= 1; ++sy)
+    for (int sx = -1; sx <= 1; ++sx) {
+      if (!sx && !sy) continue;
+      double sb = 0, sbb = 0, scb = 0;
+      for (int dy = -kRadius; dy <= kRadius; ++dy) {
+        const float* cy = cur.ptr<float>(reflect(i + dy, h));
+        const float* by = background.ptr<float>(reflect(i + dy + sy, h));
+        for (int dx = -kRadius; dx <= kRadius; ++dx) {
+          float c = cy[reflect(j + dx, w)], b = by[reflect(j + dx + sx, w)];
+          if (!(c == c) || !(b == b)) c = b = 0.f;
+          sb += b;
+          sbb += b * b;
+          scb += c * b;
+        }
+      }
+      const auto ab = static_cast<float>(sb * kScale);
+      const float vb = static_cast<float>(sbb * kScale) - ab * ab;
+      const float cov = static_cast<float>(scb * kScale) - mean_cur * ab;
+      if (vb >= 4.f && cov / std::sqrt(var_cur * vb) > ncc) return true;
+    }
+  return false;
+}
+}  // namespace
+
 void MotionSegmenter::suppress_illumination(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const {
   // Local zero-mean NCC over 5×5 windows and the local brightness ratio, at the flagged pixels only
   // (a few per cent of the panorama). The window means are what cv::boxFilter gives (reflect-101
@@ -1307,35 +1260,9 @@ void MotionSegmenter::suppress_illumination(const cv::Mat& cur, const cv::Mat& b
       const float ncc = cov / std::sqrt(vc * vb);
       const float ratio = ac / ab;
       if (!(ncc >= ncc_min && ratio <= rmax && ratio >= 1.f / rmax)) continue;
-      static const bool exp_shift = std::getenv("PANOHEAD_EXP_SHADOW_SHIFT") != nullptr;  // EXP
-      if (exp_shift && exact_stack_) {
-        // Light keeps texture in place: a background patch shifted by one pixel that correlates
-        // better means the texture moved (an object over its own stored copy), not the light.
-        bool moved = false;
-        for (int sy = -1; sy <= 1 && !moved; ++sy)
-          for (int sx = -1; sx <= 1 && !moved; ++sx) {
-            if (!sx && !sy) continue;
-            double b1 = 0, bb1 = 0, cb1 = 0;
-            for (int dy = -kRadius; dy <= kRadius; ++dy) {
-              const int y = reflect(i + dy, h), yb = reflect(i + dy + sy, h);
-              const float* cy = cur.ptr<float>(y);
-              const float* by = background.ptr<float>(yb);
-              for (int dx = -kRadius; dx <= kRadius; ++dx) {
-                const int x = reflect(j + dx, w), xb = reflect(j + dx + sx, w);
-                float c = cy[x], b = by[xb];
-                if (!(c == c) || !(b == b)) c = b = 0.f;
-                b1 += b;
-                bb1 += b * b;
-                cb1 += c * b;
-              }
-            }
-            const auto ab1 = static_cast<float>(b1 * kScale);
-            const float vb1 = static_cast<float>(bb1 * kScale) - ab1 * ab1;
-            const float cov1 = static_cast<float>(cb1 * kScale) - ac * ab1;
-            if (vb1 >= 4.f && cov1 / std::sqrt(vc * vb1) > ncc) moved = true;
-          }
-        if (moved) continue;
-      }
+      // Light keeps the texture in place: exactly registered, a background window shifted by one
+      // pixel that correlates better means the texture moved (a mover over its own stored copy).
+      if (exact_ && texture_moved(cur, background, i, j, ncc, ac, vc)) continue;
       m[j] = 0;
     }
   }

@@ -553,6 +553,88 @@ TEST(Segmentation, LocalMisregistrationOfStaticStructureIsNotMotion) {
   EXPECT_EQ(regions, 0u);
 }
 
+// A thin bright bar (hil.eval case 3's arm: 7 px wide in the panorama, its blurred edges most of
+// its pixels) at `col`, rows 30–59, 4 px plus a half-tone column on each side, drawn over f.
+void draw_bar(cv::Mat& f, int col) {
+  for (int i = 30; i < 60; ++i) {
+    for (int j = col; j < col + 4; ++j) f.at<cv::Vec3b>(i, j) = cv::Vec3b::all(210);
+    for (const int j : {col - 1, col + 4}) f.at<cv::Vec3b>(i, j) = (f.at<cv::Vec3b>(i, j) / 2) + cv::Vec3b::all(105);
+  }
+}
+
+// Frames (of 4) in which a region lies within 2° of the bar while it sways by ±1 px about where it rested
+// for 12 frames (so the stack and the held background hold it at rest); `yaw_frames`: the head
+// turns by 2°/frame in the first frames (the stack is carried), then stays still.
+int bar_sway_found(const SegmentationConfig& c, int yaw_frames) {
+  const World w;
+  MotionSegmenter seg(w.spec, w.valid, c);
+  int found = 0;
+  const int sway[] = {1, 0, -1, 0, 1, 0, -1, 0};
+  for (int t = 0; t < 20; ++t) {
+    const double head_deg = 2.0 * std::min(t, yaw_frames);
+    cv::Mat f = w.frame(yaw(head_deg * kDeg), {});
+    const int col = 100 + (t < 12 ? 0 : sway[t - 12]);
+    draw_bar(f, col);  // panorama columns: the bar turns with the head while it turns
+    const auto regions = seg.process(f, yaw(head_deg * kDeg), true);
+    if (t < 12) continue;
+    if (col == 100) continue;  // back at its rest place: what the background holds
+    for (const auto& r : regions) found += std::fabs(r.col - (col + 1.5)) < 2.0 ? 1 : 0;
+  }
+  return found;
+}
+
+TEST(Segmentation, ExactWhenStillFindsAThinBarSwayingOverItsOwnStoredCopy) {
+  // Its 1 px steps change its edges, which δ·|∇I| (δ = 0.5 px) excuses and the parallax test
+  // matches to the stored copy a pixel away: neither error exists while nothing was carried.
+  SegmentationConfig exact;
+  exact.exact_when_still = true;
+  EXPECT_EQ(bar_sway_found(exact, 0), 4) << "every frame off its rest place";
+  EXPECT_EQ(bar_sway_found(SegmentationConfig{}, 0), 0) << "the synthetic sway no longer tells the modes apart";
+}
+
+TEST(Segmentation, ExactWhenStillEndsWithACarryOfTheStack) {
+  // The head turned until 12 frames before the sway: the held background (24 frames) still holds
+  // carried samples, so δ and the parallax test apply again.
+  SegmentationConfig exact;
+  exact.exact_when_still = true;
+  EXPECT_EQ(bar_sway_found(exact, 4), 0);
+}
+
+TEST(Segmentation, ExactWhenStillLightMustKeepTheTextureInPlace) {
+  // A lamp dimming the textured wall smoothly (to 60 % at its centre) is light in both modes; a
+  // patch of the wall moved by one pixel correlates with the background about as well (a
+  // band-limited texture), but better with the background shifted back: exactly registered, that
+  // is motion, not light.
+  const auto found = [](bool exact_mode, bool shift) {
+    const World w;
+    SegmentationConfig c;
+    c.exact_when_still = exact_mode;
+    MotionSegmenter seg(w.spec, w.valid, c);
+    const cv::Rect patch(200, 30, 24, 24);
+    std::size_t n = 0;
+    for (int t = 0; t < 7; ++t) {
+      cv::Mat f = w.frame(Eigen::Matrix3d::Identity(), {});
+      if (t == 6) {
+        if (shift) {
+          f(patch + cv::Point(-1, 0)).clone().copyTo(f(patch));
+        } else {
+          for (int i = 0; i < f.rows; ++i)
+            for (int j = 0; j < f.cols; ++j) {
+              const double dx = (j - 212) / 12.0, dy = (i - 42) / 12.0;
+              f.at<cv::Vec3b>(i, j) *= 1.0 - 0.4 * std::exp(-(dx * dx + dy * dy));
+            }
+        }
+      }
+      const auto regions = seg.process(f, Eigen::Matrix3d::Identity(), true);
+      if (t == 6) n = regions.size();
+    }
+    return n;
+  };
+  EXPECT_EQ(found(true, false), 0u) << "darkened: light";
+  EXPECT_EQ(found(false, false), 0u);
+  EXPECT_EQ(found(true, true), 1u) << "moved by a pixel: motion";
+}
+
 TEST(Segmentation, EdgeImagesTreatUnseenPixelsAsZero) {
   // The ghost tests sum outline strengths along a region's boundary: one NaN there (a background
   // pixel with too few samples, next to the mirror ring) made the sum NaN and the test false.

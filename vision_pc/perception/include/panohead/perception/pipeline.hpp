@@ -168,7 +168,6 @@ class Pipeline {
               const cv::Mat& mask1, const cv::Mat& mask3, const Eigen::Matrix3d& r_base_rig) const;
 
  private:
-  int diag_frame_ = 0;  // DIAG
   // The band correlation of PipelineConfig::occluder_depth_share for object o (its point at its depth).
   bool bottom_hidden_by_occluder(const StereoObject& o, const cv::Mat& bgr1, const cv::Mat& bgr3, const cv::Mat& mask1) const;
   PipelineConfig config_;

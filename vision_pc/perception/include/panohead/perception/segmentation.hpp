@@ -66,6 +66,10 @@ struct SegmentationConfig {
   bool bootstrap = true;              // decide from the third frame on, labelling the first two by three-frame differencing
   int held_background_frames = 24;    // fewer than min_history still samples: the last still value up to this old, frames (0 disables)
   double illumination_event_ratio = 3.0;  // residual σ above this × the previous frame's: lighting event, no regions (0 disables)
+  // While the stack and the held background hold no carried frame (no carry for more than
+  // max(history_frames, held_background_frames) frames: a still head), nothing was interpolated:
+  // δ = 0, no parallax test, and light must keep the texture in place (see docs/perception.md).
+  bool exact_when_still = false;
 };
 
 struct Region {
@@ -135,13 +139,8 @@ class MotionSegmenter {
   const cv::Mat& last_mask() const { return mask_; }
   const cv::Mat& last_score() const { return score_; }
   void reset();
-  int diag_camera = 0;  // DIAG (temporary)
 
  private:
-  static const char* diag_dir();                                // DIAG
-  void diag_png(const char* name, const cv::Mat& m) const;      // DIAG
-  void diag_f32(const char* name, const cv::Mat& m) const;      // DIAG
-  int diag_frame_ = -1;                                         // DIAG
   void suppress_illumination(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const;
   // `changed`: changed_since_last()'s mask of frame t (the tests below all use the same rule).
   cv::Mat changed_since_last(const cv::Mat& cur, double sigma) const;
@@ -168,9 +167,10 @@ class MotionSegmenter {
   Eigen::Matrix3d last_pose_ = Eigen::Matrix3d::Identity();
   bool last_known_ = false;
   double last_noise_sigma_ = 0.0;  // σ of the last decided frame (0: none yet)
-  int frames_since_carry_ = 1 << 20;  // EXP
-  bool exact_stack_ = false;  // EXP
-  double delta_bg_px_ = 0.5, delta_changed_px_ = 0.5;  // EXP
+  int frames_since_carry_ = kNeverCarried;  // frames since the stack was last carried (saturating)
+  bool exact_ = false;  // exact_when_still applies to this frame's decision
+  static constexpr int kNeverCarried = 1 << 20;
+  double misregistration_px() const { return exact_ ? 0.0 : config_.misregistration_px; }
   AffineIllum seed_{};
   cv::Mat mask_, score_, gradient_noise_;
   std::vector<std::pair<int, int>> sorting_network_;
