@@ -188,6 +188,20 @@ TEST(PipelineDirection, IlluminationEventRatioIsReadAndCheckedAndTheFileEqualsTh
             pp::PipelineConfig{}.segmentation.illumination_event_ratio);
 }
 
+TEST(PipelineDirection, ExactWhenStillIsReadAndCheckedAndTheFileEqualsTheBuiltIn) {
+  namespace pc = panohead::config;
+  auto read = [](const std::string& yaml) {
+    const auto r = pc::Reader::from_string(yaml);
+    return pp::read_pipeline_config(r.root());
+  };
+  EXPECT_TRUE(read("segmentation: {exact_when_still: true}\n").segmentation.exact_when_still);
+  EXPECT_FALSE(read("segmentation: {exact_when_still: false}\n").segmentation.exact_when_still);
+  expect_refused_naming_key("segmentation", "exact_when_still", {"1.5", "x"});
+  const auto file = pc::Reader::from_file(std::string(PANOHEAD_SOURCE_DIR) + "/config/vision_pc.yaml");
+  EXPECT_EQ(pp::read_pipeline_config(file.root()).segmentation.exact_when_still,
+            pp::PipelineConfig{}.segmentation.exact_when_still);
+}
+
 TEST(PipelineDirection, BottomCutObjectTakesItsCentreFromTheRememberedHeight) {
   const Eigen::Vector3d f2(0, 0, 0.07);
   const pp::HiddenBottomRule hidden;
