@@ -72,6 +72,7 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
     seg.fail("illumination_event_ratio", "must be 0 (off) or at least 1.5 (the frame-to-frame spread of σ)");
   s.bootstrap = seg.boolean("bootstrap", s.bootstrap);
   s.relabel_by_differencing = seg.boolean("relabel_by_differencing", s.relabel_by_differencing);
+  s.exact_when_still = seg.boolean("exact_when_still", s.exact_when_still);
 
   const auto m = root.section("matching");
   c.match.max_gap_rad = m.number("max_gap_deg", 0.1, 10.0, c.match.max_gap_rad / kDeg) * kDeg;

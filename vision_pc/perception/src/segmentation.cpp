@@ -221,6 +221,8 @@ void MotionSegmenter::reset() {
   held_age_.release();
   last_gray_.release();
   last_noise_sigma_ = 0.0;
+  frames_since_carry_ = kNeverCarried;
+  exact_ = false;
   seed_ = {};
 }
 
@@ -451,6 +453,14 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   // from both other frames. The stored frames get those masks (dilated, as a decision's would be),
   // and frame t is decided against the still samples of the two, by the tests below.
   const bool bootstrap = config_.bootstrap && stack_.size() == 2 && config_.min_history > 2;
+  // Exactly registered: no stored sample (stack, held background) was carried, so the alignment
+  // tolerance δ and the parallax test model an error that is not there; they hid a thin mover over
+  // its own stored copy (case 3's arm: its edges are most of its pixels). Not at the bootstrap,
+  // whose two-sample decision relies on δ (with δ = 0 case 2's frame 2 had no decision on its
+  // persons, whose samples then entered the held background as still).
+  frames_since_carry_ = still ? std::min(frames_since_carry_ + 1, kNeverCarried) : 0;
+  exact_ = config_.exact_when_still && !bootstrap &&
+           frames_since_carry_ > std::max(config_.history_frames, config_.held_background_frames);
   if (bootstrap) label_first_frames(seen_gray);
   else if (config_.relabel_by_differencing && stack_.size() >= 2) relabel_missed_movers(seen_gray);
 
@@ -573,7 +583,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     double& sigma = noise_sigma;
     sigma = mad_sigma(scratch, sigma);
     const auto sigma2 = static_cast<float>(sigma * sigma);
-    const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
+    const auto delta2 = static_cast<float>(misregistration_px() * misregistration_px());
     const auto thr = static_cast<float>(config_.threshold);
     for (int i = 0; i < gray.rows; ++i) {
       const float* r = residual.ptr<float>(i);
@@ -600,7 +610,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
                        sigma > config_.illumination_event_ratio * last_noise_sigma_;
     last_noise_sigma_ = sigma;
     illumination_event = event;
-    if (config_.parallax_px > 0) suppress_misregistration(seen_gray, background, sigma, mask_);
+    if (config_.parallax_px > 0 && !exact_) suppress_misregistration(seen_gray, background, sigma, mask_);
     if (config_.shadow_ncc > 0) suppress_illumination(seen_gray, background, mask_);
     if (config_.illumination_window_px > 1) suppress_local_illumination(seen_gray, background, sigma, mask_);
   }
@@ -748,7 +758,7 @@ double MotionSegmenter::difference_sigma(const cv::Mat& cur) const {
 cv::Mat MotionSegmenter::differs_from_both(const cv::Mat& mid, const cv::Mat& a, const cv::Mat& b, double sigma_d) const {
   // A pair differs where |x − y| > threshold·√(σ_d² + (δ·|∇I|)²), |∇I| of frame t.
   const auto s2 = static_cast<float>(sigma_d * sigma_d);
-  const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
+  const auto delta2 = static_cast<float>(misregistration_px() * misregistration_px());
   const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
   cv::Mat m = cv::Mat::zeros(mid.size(), CV_8UC1);
   for (int i = 0; i < mid.rows; ++i) {
@@ -978,7 +988,7 @@ cv::Mat MotionSegmenter::changed_since_last(const cv::Mat& cur, double sigma) co
   // changed: nothing says the same thing was there. CV_8UC1, 255 = changed.
   const cv::Mat& prev = stack_.front().gray;
   const auto sigma2 = static_cast<float>(sigma * sigma);
-  const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
+  const auto delta2 = static_cast<float>(misregistration_px() * misregistration_px());
   const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
   cv::Mat changed(cur.size(), CV_8UC1);
   for (int i = 0; i < cur.rows; ++i) {
@@ -1121,7 +1131,7 @@ void MotionSegmenter::suppress_local_illumination(const cv::Mat& cur, const cv::
   const cv::Mat before = mask.clone();
   const auto sigma2 = sigma * sigma;
   const double fit_limit2 = config_.illumination_fit_sigma * config_.illumination_fit_sigma * sigma2;
-  const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
+  const auto delta2 = static_cast<float>(misregistration_px() * misregistration_px());
   const auto thr2 = static_cast<float>(config_.threshold * config_.threshold * sigma2);
   const double rmax = config_.shadow_ratio_max;
   const auto wrap = [w](int x) { return ((x % w) + w) % w; };
@@ -1202,6 +1212,39 @@ void MotionSegmenter::suppress_local_illumination(const cv::Mat& cur, const cv::
   }
 }
 
+namespace {
+// Whether a background 5×5 window shifted by one pixel (8 neighbours) correlates with frame t's
+// window at (i, j) better than `ncc`, the unshifted one (mean_cur, var_cur: frame t's window).
+// Sums as in suppress_illumination (reflect-101 border, unseen samples 0 in both images).
+bool texture_moved(const cv::Mat& cur, const cv::Mat& background, int i, int j, float ncc, float mean_cur, float var_cur) {
+  constexpr int kRadius = 2;
+  constexpr double kScale = 1.0 / ((2 * kRadius + 1) * (2 * kRadius + 1));
+  const int w = cur.cols, h = cur.rows;
+  const auto reflect = [](int x, int n) { return x < 0 ? -x : (x >= n ? 2 * n - 2 - x : x); };
+  for (int sy = -1; sy <= 1; ++sy)
+    for (int sx = -1; sx <= 1; ++sx) {
+      if (!sx && !sy) continue;
+      double sb = 0, sbb = 0, scb = 0;
+      for (int dy = -kRadius; dy <= kRadius; ++dy) {
+        const float* cy = cur.ptr<float>(reflect(i + dy, h));
+        const float* by = background.ptr<float>(reflect(i + dy + sy, h));
+        for (int dx = -kRadius; dx <= kRadius; ++dx) {
+          float c = cy[reflect(j + dx, w)], b = by[reflect(j + dx + sx, w)];
+          if (!(c == c) || !(b == b)) c = b = 0.f;
+          sb += b;
+          sbb += b * b;
+          scb += c * b;
+        }
+      }
+      const auto ab = static_cast<float>(sb * kScale);
+      const float vb = static_cast<float>(sbb * kScale) - ab * ab;
+      const float cov = static_cast<float>(scb * kScale) - mean_cur * ab;
+      if (vb >= 4.f && cov / std::sqrt(var_cur * vb) > ncc) return true;
+    }
+  return false;
+}
+}  // namespace
+
 void MotionSegmenter::suppress_illumination(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const {
   // Local zero-mean NCC over 5×5 windows and the local brightness ratio, at the flagged pixels only
   // (a few per cent of the panorama). The window means are what cv::boxFilter gives (reflect-101
@@ -1242,7 +1285,11 @@ void MotionSegmenter::suppress_illumination(const cv::Mat& cur, const cv::Mat& b
       if (vc < 4.f || vb < 4.f || ab < 1.f || ac < 1.f) continue;  // flat patch: texture says nothing
       const float ncc = cov / std::sqrt(vc * vb);
       const float ratio = ac / ab;
-      if (ncc >= ncc_min && ratio <= rmax && ratio >= 1.f / rmax) m[j] = 0;
+      if (!(ncc >= ncc_min && ratio <= rmax && ratio >= 1.f / rmax)) continue;
+      // Light keeps the texture in place: exactly registered, a background window shifted by one
+      // pixel that correlates better means the texture moved (a mover over its own stored copy).
+      if (exact_ && texture_moved(cur, background, i, j, ncc, ac, vc)) continue;
+      m[j] = 0;
     }
   }
 }

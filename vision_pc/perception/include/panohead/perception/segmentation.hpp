@@ -67,6 +67,10 @@ struct SegmentationConfig {
   bool relabel_by_differencing = true;  // stored t−1 also marked moving where it differs from t−2 and t (a missed mover)
   int held_background_frames = 24;    // fewer than min_history still samples: the last still value up to this old, frames (0 disables)
   double illumination_event_ratio = 3.0;  // residual σ above this × the previous frame's: lighting event, no regions (0 disables)
+  // While the stack and the held background hold no carried frame (no carry for more than
+  // max(history_frames, held_background_frames) frames: a still head), nothing was interpolated:
+  // δ = 0, no parallax test, and light must keep the texture in place (see docs/perception.md).
+  bool exact_when_still = false;
 };
 
 struct Region {
@@ -169,6 +173,10 @@ class MotionSegmenter {
   Eigen::Matrix3d last_pose_ = Eigen::Matrix3d::Identity();
   bool last_known_ = false;
   double last_noise_sigma_ = 0.0;  // σ of the last decided frame (0: none yet)
+  int frames_since_carry_ = kNeverCarried;  // frames since the stack was last carried (saturating)
+  bool exact_ = false;  // exact_when_still applies to this frame's decision
+  static constexpr int kNeverCarried = 1 << 20;
+  double misregistration_px() const { return exact_ ? 0.0 : config_.misregistration_px; }
   AffineIllum seed_{};
   cv::Mat mask_, score_, gradient_noise_;
   std::vector<std::pair<int, int>> sorting_network_;
