@@ -50,9 +50,10 @@ segmentation:                        # perception.md: ego-motion prediction + ro
   stopped_mover_change_share: 0.02   # [0, 0.5] the same for a region half in t−1's output (a mover then): a turning point changes 4–5 %
   held_background_frames: 24         # [0, 255] frames; too few still samples: a pixel's last still value up to this old is its background (0: off)
   illumination_event_ratio: 3.0      # [0, 100] (0: off, else ≥ 1.5); residual σ jumping by more than this × the last frame's: lighting event, no regions that frame
-  exact_when_still: false            # still head (no carry for more than max(history_frames, held_background_frames) frames): the
+  exact_when_still: true             # still head (no carry for more than max(history_frames, held_background_frames) frames): the
                                      #   stored samples are exact, so δ = 0, no parallax test, and light must keep the texture in
-                                     #   place (case 3 F1 0.233 -> 0.604; off: two synthetic still-head tests fail, docs/perception.md)
+                                     #   place, where the background is the median of still samples (the held value and the median
+                                     #   of all samples keep the tolerance); case 3 F1 0.356 -> 0.549, docs/perception.md (c3on)
 
 matching:                            # 1-omni ↔ 3-omni region matching
   max_gap_deg: 2.0                   # [0.1, 10] deg; centroid rays must pass within this (epipolar constraint)

@@ -471,6 +471,8 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   double noise_sigma = config_.motion.min_sigma;  // robust σ of cur − background (grey levels)
   bool illumination_event = false;
   const bool decided = static_cast<int>(stack_.size()) >= config_.min_history || bootstrap;
+  exact_px_.create(gray.size(), CV_8UC1);
+  exact_px_.setTo(0);
   if (decided) {
     cv::Mat residual(gray.size(), CV_32FC1, cv::Scalar(0)), usable(gray.size(), CV_8UC1, cv::Scalar(0));
     // Per-pixel medians of ≤ 15 samples, a row at a time: the still samples (and, where fewer than
@@ -549,6 +551,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
       float* r = residual.ptr<float>(i);
       float* bg = background.ptr<float>(i);
       auto* u = usable.ptr<std::uint8_t>(i);
+      auto* exact_row = exact_px_.ptr<std::uint8_t>(i);
       for (std::size_t j = 0; j < w; ++j) {
         if (!(c[j] == c[j])) continue;
         const bool use_still = median_n_still_[j] >= need;
@@ -564,6 +567,10 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
           u[j] = 1;
           continue;
         }
+        // Exact only against confirmed still samples: the fallbacks stand in for a pixel a mover
+        // covered and may hold its copy (a mover missed at the bootstrap, in the held value), whose
+        // edge δ = 0 flags past, so the ghost tests no longer recognise it (docs/perception.md, c3on).
+        exact_row[j] = exact_ && use_still ? 255 : 0;
         const float* sorted = (use_still ? median_still_.data() : median_all_.data()) + j;
         const auto at = [&](int k) { return sorted[static_cast<std::size_t>(k) * w]; };
         const float med = n % 2 ? at(n / 2) : 0.5f * (at(n / 2 - 1) + at(n / 2));
@@ -583,18 +590,19 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     double& sigma = noise_sigma;
     sigma = mad_sigma(scratch, sigma);
     const auto sigma2 = static_cast<float>(sigma * sigma);
-    const auto delta2 = static_cast<float>(misregistration_px() * misregistration_px());
+    const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
     const auto thr = static_cast<float>(config_.threshold);
     for (int i = 0; i < gray.rows; ++i) {
       const float* r = residual.ptr<float>(i);
       const float* g2 = gradient_noise_.ptr<float>(i);
       const auto* u = usable.ptr<std::uint8_t>(i);
       const auto* v = joint.ptr<std::uint8_t>(i);
+      const auto* exact_row = exact_px_.ptr<std::uint8_t>(i);
       float* sc = score_.ptr<float>(i);
       auto* m = mask_.ptr<std::uint8_t>(i);
       for (int j = 0; j < gray.cols; ++j) {
         if (!u[j] || !v[j]) continue;
-        sc[j] = std::fabs(r[j]) / std::sqrt(sigma2 + delta2 * g2[j]);
+        sc[j] = std::fabs(r[j]) / std::sqrt(sigma2 + (exact_row[j] ? 0.f : delta2) * g2[j]);
         m[j] = sc[j] > thr ? 255 : 0;
       }
     }
@@ -610,7 +618,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
                        sigma > config_.illumination_event_ratio * last_noise_sigma_;
     last_noise_sigma_ = sigma;
     illumination_event = event;
-    if (config_.parallax_px > 0 && !exact_) suppress_misregistration(seen_gray, background, sigma, mask_);
+    if (config_.parallax_px > 0) suppress_misregistration(seen_gray, background, sigma, mask_);
     if (config_.shadow_ncc > 0) suppress_illumination(seen_gray, background, mask_);
     if (config_.illumination_window_px > 1) suppress_local_illumination(seen_gray, background, sigma, mask_);
   }
@@ -1078,8 +1086,9 @@ void MotionSegmenter::suppress_misregistration(const cv::Mat& cur, const cv::Mat
   std::vector<std::uint8_t> clear(static_cast<std::size_t>(w * h), 0);
   for (int i = 1; i + 1 < h; ++i) {
     const auto* m = mask.ptr<std::uint8_t>(i);
+    const auto* exact_row = exact_px_.ptr<std::uint8_t>(i);
     for (int j = 0; j < w; ++j) {
-      if (!m[j]) continue;
+      if (!m[j] || exact_row[j]) continue;
       float c[9];
       bool seen = true;
       for (int py = -1; py <= 1; ++py)
@@ -1131,7 +1140,7 @@ void MotionSegmenter::suppress_local_illumination(const cv::Mat& cur, const cv::
   const cv::Mat before = mask.clone();
   const auto sigma2 = sigma * sigma;
   const double fit_limit2 = config_.illumination_fit_sigma * config_.illumination_fit_sigma * sigma2;
-  const auto delta2 = static_cast<float>(misregistration_px() * misregistration_px());
+  const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
   const auto thr2 = static_cast<float>(config_.threshold * config_.threshold * sigma2);
   const double rmax = config_.shadow_ratio_max;
   const auto wrap = [w](int x) { return ((x % w) + w) % w; };
@@ -1178,11 +1187,12 @@ void MotionSegmenter::suppress_local_illumination(const cv::Mat& cur, const cv::
         const float* cp = cur.ptr<float>(i);
         const float* bp = background.ptr<float>(i);
         const float* g2 = gradient_noise_.ptr<float>(i);
+        const auto* exact_row = exact_px_.ptr<std::uint8_t>(i);
         for (int j = sj; j < std::min(w, sj + half); ++j) {
           if (!mp[j]) continue;
           const double pred = theta(0) * bp[j] + theta(1) + theta(2) * (j - x0 - centre) + theta(3) * (i - y0 - centre);
           const auto e = static_cast<float>(cp[j] - pred);
-          if (e * e <= thr2 + thr2 / static_cast<float>(sigma2) * delta2 * g2[j]) mp[j] = 0;
+          if (e * e <= thr2 + thr2 / static_cast<float>(sigma2) * (exact_row[j] ? 0.f : delta2) * g2[j]) mp[j] = 0;
         }
       }
     }
@@ -1288,7 +1298,7 @@ void MotionSegmenter::suppress_illumination(const cv::Mat& cur, const cv::Mat& b
       if (!(ncc >= ncc_min && ratio <= rmax && ratio >= 1.f / rmax)) continue;
       // Light keeps the texture in place: exactly registered, a background window shifted by one
       // pixel that correlates better means the texture moved (a mover over its own stored copy).
-      if (exact_ && texture_moved(cur, background, i, j, ncc, ac, vc)) continue;
+      if (exact_px_.at<std::uint8_t>(i, j) && texture_moved(cur, background, i, j, ncc, ac, vc)) continue;
       m[j] = 0;
     }
   }

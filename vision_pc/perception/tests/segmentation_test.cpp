@@ -328,14 +328,14 @@ TEST(Segmentation, ObjectThatStopsIsNoLongerReportedAsMoving) {
   for (int t = 9; t < 12; ++t) EXPECT_EQ(counts[static_cast<std::size_t>(t)], 0u) << "stopped since t = 7, reported at t = " << t;
 }
 
-TEST(Segmentation, WideMoverTurningSlowlyDoesNotLearnItselfIntoTheBackground) {
-  // A person pacing near the head: a disk much wider than its motion per frame slows down at its
-  // turning point, so its inner pixels are covered in all N stored frames; the median of all
-  // samples there is the disk itself, which then trails the returning mover as a fused ghost
-  // (the region is shifted, or judged a ghost whole). The held background keeps the wall seen
-  // there before, so the returning disk is found where it is.
+// A person pacing near the head: a disk much wider than its motion per frame slows down at its
+// turning point, so its inner pixels are covered in all N stored frames; the median of all
+// samples there is the disk itself, which then trails the returning mover as a fused ghost
+// (the region is shifted, or judged a ghost whole). The held background keeps the wall seen
+// there before, so the returning disk is found where it is.
+void expect_wide_mover_turning_slowly_found(const SegmentationConfig& c) {
   World w;
-  MotionSegmenter seg(w.spec, w.valid, SegmentationConfig{});
+  MotionSegmenter seg(w.spec, w.valid, c);
   int found = 0, checked = 0;
   for (int t = 0; t < 27; ++t) {
     // 3°/frame from −6° to 30° (t = 12), 10 frames within ±1° of 31° (the turning point), back at
@@ -350,6 +350,10 @@ TEST(Segmentation, WideMoverTurningSlowlyDoesNotLearnItselfIntoTheBackground) {
     for (const auto& r : regions) EXPECT_LT(std::fabs(r.azimuth_rad / kDeg - az_deg), 2.0) << "t = " << t;
   }
   EXPECT_EQ(found, checked) << "the returning disk alone, where it is";
+}
+
+TEST(Segmentation, WideMoverTurningSlowlyDoesNotLearnItselfIntoTheBackground) {
+  expect_wide_mover_turning_slowly_found(SegmentationConfig{});
 }
 
 TEST(Segmentation, PlaceAnObjectLeftStaysOutOfTheOutputWhileNotAbsorbed) {
@@ -515,14 +519,14 @@ TEST(Segmentation, MoverTurningBySubPixelStepsStaysAMoverButOneThatStopsDoesNot)
   EXPECT_FALSE(turn_found(SegmentationConfig{}, 0.0)) << "a disk that stopped is static";
 }
 
-TEST(Segmentation, SlowMoverIsNotPulledBackByItsOwnStoredCopy) {
-  // A disk (r 6°) moving 1°/frame from the first frame overlaps its earlier positions, which the
-  // first frames' labels and partial regions leave in the stack as still: without relabelling the
-  // mover's copy in the stored frames (a stored sample inside a region found at t that equals
-  // frame t), its region trails it by 3.1–3.7° in frames 8–11 and is within 1.5° in 2 of the 8
-  // frames 6–13; with it, in 6 of 8.
+// A disk (r 6°) moving 1°/frame from the first frame overlaps its earlier positions, which the
+// first frames' labels and partial regions leave in the stack as still: without relabelling the
+// mover's copy in the stored frames (a stored sample inside a region found at t that equals
+// frame t), its region trails it by 3.1–3.7° in frames 8–11 and is within 1.5° in 2 of the 8
+// frames 6–13; with it, in 6 of 8. Returns in how many of frames 6–13 it is.
+int slow_mover_close_frames(const SegmentationConfig& c) {
   World w;
-  MotionSegmenter seg(w.spec, w.valid, SegmentationConfig{});
+  MotionSegmenter seg(w.spec, w.valid, c);
   int close = 0;
   for (int t = 0; t < 14; ++t) {
     const double azimuth_deg = 20 + 1.0 * t;
@@ -533,8 +537,13 @@ TEST(Segmentation, SlowMoverIsNotPulledBackByItsOwnStoredCopy) {
     for (const auto& r : regions) best_deg = std::min(best_deg, std::fabs(r.azimuth_rad / kDeg - azimuth_deg));
     if (best_deg < 1.5) ++close;
   }
-  EXPECT_GE(close, 6) << "frames 6-13 with a region within 1.5 deg of the disk";
+  return close;
 }
+
+TEST(Segmentation, SlowMoverIsNotPulledBackByItsOwnStoredCopy) {
+  EXPECT_GE(slow_mover_close_frames(SegmentationConfig{}), 6) << "frames 6-13 with a region within 1.5 deg of the disk";
+}
+
 
 TEST(Segmentation, MoverOscillatingInPlaceIsNotHeldAsBackground) {
   // A textured disk (r 4°) swinging ±3° about 30° with a 4.5-frame period (hil.eval case 3's arm:
@@ -612,10 +621,27 @@ int bar_sway_found(const SegmentationConfig& c, int yaw_frames) {
 TEST(Segmentation, ExactWhenStillFindsAThinBarSwayingOverItsOwnStoredCopy) {
   // Its 1 px steps change its edges, which δ·|∇I| (δ = 0.5 px) excuses and the parallax test
   // matches to the stored copy a pixel away: neither error exists while nothing was carried.
-  SegmentationConfig exact;
-  exact.exact_when_still = true;
-  EXPECT_EQ(bar_sway_found(exact, 0), 4) << "every frame off its rest place";
-  EXPECT_EQ(bar_sway_found(SegmentationConfig{}, 0), 0) << "the synthetic sway no longer tells the modes apart";
+  // Found in its first two steps (t = 12, 14); at t = 16, 18 the stack's copies of the bar at rest
+  // were relabelled as the mover's (found at t) and the held value dropped, so the background
+  // there is the median of all samples, where the tolerance applies (next test).
+  SegmentationConfig tolerant;
+  tolerant.exact_when_still = false;
+  EXPECT_EQ(bar_sway_found(SegmentationConfig{}, 0), 2) << "the first two steps off its rest place";
+  EXPECT_EQ(bar_sway_found(tolerant, 0), 0) << "the synthetic sway no longer tells the modes apart";
+}
+
+TEST(Segmentation, ExactWhenStillKeepsTheToleranceWhereTheBackgroundIsAFallback) {
+  // Without relabelling t−1, a slow or wide mover missed at the bootstrap frame is stored (and held)
+  // as still: where the mover then leaves, the background is its copy, read from the held value
+  // (too few still samples). Exact there, the flagged region reaches the blur tail past the copy's
+  // edge, the ghost tests no longer recognise the copy, and it stays fused to the mover (8 of 8
+  // frames off by more than 1.5°, a region 9.5° off at t = 26). δ = 0 applies only where the
+  // background is the median of still samples; the fallbacks keep the tolerance.
+  SegmentationConfig c;
+  c.relabel_by_differencing = false;
+  ASSERT_TRUE(c.exact_when_still);
+  EXPECT_GE(slow_mover_close_frames(c), 6) << "frames 6-13 with a region within 1.5 deg of the disk";
+  expect_wide_mover_turning_slowly_found(c);
 }
 
 TEST(Segmentation, ExactWhenStillEndsWithACarryOfTheStack) {

@@ -69,8 +69,10 @@ struct SegmentationConfig {
   double illumination_event_ratio = 3.0;  // residual σ above this × the previous frame's: lighting event, no regions (0 disables)
   // While the stack and the held background hold no carried frame (no carry for more than
   // max(history_frames, held_background_frames) frames: a still head), nothing was interpolated:
-  // δ = 0, no parallax test, and light must keep the texture in place (see docs/perception.md).
-  bool exact_when_still = false;
+  // δ = 0, no parallax test, and light must keep the texture in place — at the pixels whose
+  // background is the median of still samples (not a fallback: held value, median of all samples;
+  // see docs/perception.md).
+  bool exact_when_still = true;
 };
 
 struct Region {
@@ -174,6 +176,7 @@ class MotionSegmenter {
   bool last_known_ = false;
   double last_noise_sigma_ = 0.0;  // σ of the last decided frame (0: none yet)
   int frames_since_carry_ = kNeverCarried;  // frames since the stack was last carried (saturating)
+  cv::Mat exact_px_;  // CV_8UC1, this frame's pixels decided exactly (exact_ and a still-sample median)
   bool exact_ = false;  // exact_when_still applies to this frame's decision
   static constexpr int kNeverCarried = 1 << 20;
   double misregistration_px() const { return exact_ ? 0.0 : config_.misregistration_px; }
