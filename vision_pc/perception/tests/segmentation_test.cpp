@@ -621,9 +621,10 @@ int bar_sway_found(const SegmentationConfig& c, int yaw_frames) {
 TEST(Segmentation, ExactWhenStillFindsAThinBarSwayingOverItsOwnStoredCopy) {
   // Its 1 px steps change its edges, which δ·|∇I| (δ = 0.5 px) excuses and the parallax test
   // matches to the stored copy a pixel away: neither error exists while nothing was carried.
-  // Found in its first two steps (t = 12, 14); at t = 16, 18 the stack's copies of the bar at rest
-  // were relabelled as the mover's (found at t) and the held value dropped, so the background
-  // there is the median of all samples, where the tolerance applies (next test).
+  // Found in its steps to the right (t = 12, 16), not in those to the left (t = 14, 18): the wall
+  // its left edge moves onto lies inside the region found at t = 12, dilated, where the stored
+  // samples equal to frame t were relabelled as the mover's copies, so its background there is a
+  // fallback, where the tolerance applies (next test).
   SegmentationConfig tolerant;
   tolerant.exact_when_still = false;
   EXPECT_EQ(bar_sway_found(SegmentationConfig{}, 0), 2) << "the first two steps off its rest place";
