@@ -18,6 +18,12 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 // A bottom edge within this of the floor is taken for the object's own floor contact (4 panorama
 // rows at 3 m, more than the edges' jitter): no occluder test there (it costs a band correlation).
 constexpr double kFloorContactM = 0.1;
+// An extent above the floor: its top and bottom quarters are correlated separately, and a depth
+// difference of more than tan(15°) of its height is taken for a tilt in depth. A person's round head
+// is farther than its body's surface (≈ 0.09 m over 1.7 m, 3°), and the correlation's σ (2–4 mm)
+// is far below such shape differences, so the gate is on the tilt, not on σ.
+constexpr double kEndBandShare = 0.25;
+const double kMinTilt = std::tan(15.0 * kDeg);
 
 double elapsed_ms(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
@@ -300,6 +306,37 @@ bool Pipeline::bottom_hidden_by_occluder(const StereoObject& o, const cv::Mat& b
   return r.valid && r.depth_m < (1.0 - config_.occluder_depth_share) * std::hypot(o.point_m.x() - f2.x(), o.point_m.y() - f2.y());
 }
 
+std::optional<std::pair<double, double>> Pipeline::end_depth_offsets(const StereoObject& o, const ElevationExtent& e1,
+                                                                   double surface_depth_m, double height_m, const cv::Mat& bgr1,
+                                                                   const cv::Mat& bgr3, const cv::Mat& mask1) const {
+  // The region's top and bottom quarters correlated like an ROI (the same refiner, started at the
+  // object's point); their depths, relative to the whole region's, extrapolated linearly in
+  // elevation from the bands' centroids to the edges.
+  RefinedDepth end[2];
+  double el[2] = {0.0, 0.0};
+  for (int k = 0; k < 2; ++k) {
+    cv::Mat band;
+    const Region b = region_end_band(mask1, o.r1, spec_, k == 0, kEndBandShare, band);
+    if (b.area_px <= 0) return std::nullopt;
+    end[k] = refiner_.refine(bgr1, bgr3, band, b, o.point_m);
+    if (!end[k].valid) return std::nullopt;
+    el[k] = b.elevation_rad;
+  }
+  // Only a bottom nearer than the top: a bottom farther than the rest can be hidden behind the body
+  // the object hangs from, or be the background revealed where it just was and fused below it (case 3,
+  // the arm swung back: its bottom quarter correlates 0.28 m behind the region), and then neither the
+  // edge nor the band's depth is the object's end.
+  const double diff_m = end[0].depth_m - end[1].depth_m;
+  if (!(el[0] - el[1] > 1e-6) || diff_m <= kMinTilt * height_m) return std::nullopt;
+  // A straight object's mean depth lies between its ends'; where it does not, one of the three
+  // correlations is wrong (case 2: the whole region at 1.7 m, both ends at 3.1–3.2 m): no correction.
+  if (surface_depth_m < std::min(end[0].depth_m, end[1].depth_m) || surface_depth_m > std::max(end[0].depth_m, end[1].depth_m))
+    return std::nullopt;
+  const double per_rad = diff_m / (el[0] - el[1]);
+  return std::pair<double, double>{end[0].depth_m - surface_depth_m + per_rad * (e1.top_rad - el[0]),
+                                   end[1].depth_m - surface_depth_m + per_rad * (e1.bottom_rad - el[1])};
+}
+
 void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, const cv::Mat& bgr3,
                       const cv::Mat& mask1, const cv::Mat& mask3, const Eigen::Matrix3d& r_base_rig) const {
   // The time of the full-res step grows with the number of objects (a segmentation that fails, e.g.
@@ -313,9 +350,11 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
       refine_it[order[k]] = 1;
   }
   auto one = [&](StereoObject& o) {
+    std::optional<double> surface_depth_m;  // the whole region's correlated depth (from F2), when refined
     if (config_.refine.enabled && refine_it[static_cast<std::size_t>(&o - objects.data())]) {
       const auto r = refiner_.refine(bgr1, bgr3, mask1, o.r1, o.point_m);
       if (r.valid && r.depth_m >= config_.match.min_depth_m && r.depth_m <= config_.match.max_depth_m) {
+        surface_depth_m = r.depth_m;
         // From the visible surface to the object's centre, along the same 1-omni ray (round-object model).
         const Eigen::Vector3d f1 = rig_.f1(), ray = r.point_m - f1;
         const double d1 = std::hypot(ray.x(), ray.y());
@@ -339,28 +378,35 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
       // region's top and bottom edges (at its centroid azimuth) and the object's horizontal distance
       // are taken in base-frame axes (about the rig origin), the centre is put back in rig axes.
       const Region* reg[2] = {&o.r1, &o.r3};
-      const cv::Mat* mask[2] = {&mask1, &mask3};
       const Eigen::Vector3d view[2] = {rig_.f1(), rig_.f3()};
       const Eigen::Vector3d x_b = r_base_rig * o.point_m;
+      const ElevationExtent ext[2] = {region_elevation_extent(mask1, maps_[0].valid, o.r1, spec_),
+                                      region_elevation_extent(mask3, maps_[1].valid, o.r3, spec_)};
+      // Each edge's horizontal distance from the camera: the object's, plus (for a tilted object) the
+      // difference between that end's depth and the whole region's (end_depth_offsets, below).
+      auto extent_sums = [&](double top_offset_m, double bottom_offset_m, double& top_sum, double& centre_sum,
+                             double& height_sum, double& bottom_sum, int& n_top, int& n_full) {
+        top_sum = centre_sum = height_sum = bottom_sum = 0.0, n_top = n_full = 0;
+        for (std::size_t c = 0; c < 2; ++c) {
+          const ElevationExtent& e = ext[c];
+          if (!e.top_seen) continue;
+          const Eigen::Vector3d view_b = r_base_rig * view[c];
+          const double d_c = std::hypot(x_b.x() - view_b.x(), x_b.y() - view_b.y());
+          auto base_z = [&](double el, double offset_m) {
+            const Eigen::Vector3d d = r_base_rig * direction(reg[c]->azimuth_rad, el);
+            return view_b.z() + (d_c + offset_m) * d.z() / std::max(1e-9, std::hypot(d.x(), d.y()));
+          };
+          const double z_top = base_z(e.top_rad, top_offset_m);
+          top_sum += z_top, ++n_top;
+          if (!e.bottom_seen) continue;
+          const double z_bottom = base_z(e.bottom_rad, bottom_offset_m);
+          centre_sum += 0.5 * (z_top + z_bottom), height_sum += z_top - z_bottom, bottom_sum += z_bottom, ++n_full;
+        }
+      };
       double top_sum = 0.0, centre_sum = 0.0, height_sum = 0.0, bottom_sum = 0.0;
       int n_top = 0, n_full = 0;
-      bool bottom_cut_everywhere = true;
-      for (std::size_t c = 0; c < 2; ++c) {
-        const ElevationExtent e = region_elevation_extent(*mask[c], maps_[c].valid, *reg[c], spec_);
-        if (e.bottom_seen) bottom_cut_everywhere = false;
-        if (!e.top_seen) continue;
-        const Eigen::Vector3d view_b = r_base_rig * view[c];
-        const double d_c = std::hypot(x_b.x() - view_b.x(), x_b.y() - view_b.y());
-        auto base_z = [&](double el) {
-          const Eigen::Vector3d d = r_base_rig * direction(reg[c]->azimuth_rad, el);
-          return view_b.z() + d_c * d.z() / std::max(1e-9, std::hypot(d.x(), d.y()));
-        };
-        const double z_top = base_z(e.top_rad);
-        top_sum += z_top, ++n_top;
-        if (!e.bottom_seen) continue;
-        const double z_bottom = base_z(e.bottom_rad);
-        centre_sum += 0.5 * (z_top + z_bottom), height_sum += z_top - z_bottom, bottom_sum += z_bottom, ++n_full;
-      }
+      extent_sums(0.0, 0.0, top_sum, centre_sum, height_sum, bottom_sum, n_top, n_full);
+      const bool bottom_cut_everywhere = !ext[0].bottom_seen && !ext[1].bottom_seen;
       if (n_top > 0) o.top_z_m = top_sum / n_top;
       const Eigen::Matrix3d r_bh = r_base_rig * r_hr_.transpose();
       const std::optional<double> floor_z =
@@ -372,8 +418,16 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
                             refine_it[static_cast<std::size_t>(&o - objects.data())] &&
                             bottom_hidden_by_occluder(o, bgr1, bgr3, mask1);
       if (n_full > 0 && !occluded) {
-        o.height_m = height_sum / n_full;
         o.stands = !floor_z || bottom_sum / n_full <= *floor_z + kFloorContactM;
+        // What stands on the floor is upright (the premise of this step); an extent above it (an arm
+        // swung toward the cameras, hil.eval case 3) can have its ends at different depths, and an
+        // edge put at the object's depth is then off by the end's depth difference (the nearer hand
+        // of a forward-swung arm ≈ 1° low at 1.8 m): each end's depth measured (end_depth_offsets).
+        if (!o.stands && surface_depth_m && ext[0].top_seen && ext[0].bottom_seen) {
+          if (const auto off = end_depth_offsets(o, ext[0], *surface_depth_m, height_sum / n_full, bgr1, bgr3, mask1))
+            extent_sums(off->first, off->second, top_sum, centre_sum, height_sum, bottom_sum, n_top, n_full);
+        }
+        o.height_m = height_sum / n_full;
         o.point_m = r_base_rig.transpose() * Eigen::Vector3d(x_b.x(), x_b.y(), centre_sum / n_full);
       } else if (n_top > 0 && (bottom_cut_everywhere || occluded) && floor_z) {
         // Floor prior: the field of view cuts the bottom in every camera (a near person's feet), or an

@@ -341,6 +341,45 @@ Region region_bottom_band(const cv::Mat& mask, const cv::Mat& valid, const Regio
   return out;
 }
 
+Region region_end_band(const cv::Mat& mask, const Region& r, const PanoramaSpec& spec, bool top, double share,
+                       cv::Mat& band) {
+  Region out;
+  band = cv::Mat::zeros(spec.height_px, spec.width_px, CV_8UC1);
+  if (mask.type() != CV_8UC1 || mask.cols != spec.width_px || mask.rows != spec.height_px) return out;
+  const Component comp = region_component(mask, r, 0);
+  if (comp.mask.empty()) return out;
+  int row_min = -1, row_max = -1;
+  for (int i = 0; i < comp.mask.rows; ++i)
+    if (cv::countNonZero(comp.mask.row(i)) > 0) {
+      if (row_min < 0) row_min = i;
+      row_max = i;
+    }
+  if (row_min < 0) return out;
+  const int rows = std::max(2, static_cast<int>(std::lround(share * (row_max - row_min + 1))));
+  const int first = top ? row_min : std::max(row_min, row_max - rows + 1);
+  const int last = top ? std::min(row_max, row_min + rows - 1) : row_max;
+  int col_lo = -1, col_hi = -1;
+  double sum_col = 0.0, sum_row = 0.0, n = 0.0;
+  for (int i = first; i <= last; ++i)
+    for (int j = 0; j < comp.mask.cols; ++j) {
+      if (!comp.mask.at<std::uint8_t>(i, j)) continue;
+      const int col = ((comp.x0 + j) % spec.width_px + spec.width_px) % spec.width_px;
+      band.at<std::uint8_t>(comp.y0 + i, col) = 255;
+      if (col_lo < 0 || comp.x0 + j < col_lo) col_lo = comp.x0 + j;
+      col_hi = std::max(col_hi, comp.x0 + j);
+      sum_col += comp.x0 + j, sum_row += comp.y0 + i, n += 1.0;
+    }
+  if (n == 0.0) return out;
+  out.area_px = n;
+  out.bbox = cv::Rect(((col_lo % spec.width_px) + spec.width_px) % spec.width_px, comp.y0 + first, col_hi - col_lo + 1,
+                      last - first + 1);
+  out.col = std::fmod(sum_col / n + spec.width_px, static_cast<double>(spec.width_px));
+  out.row = sum_row / n;
+  out.azimuth_rad = spec.col_to_azimuth(out.col);
+  out.elevation_rad = spec.row_to_elevation(out.row);
+  return out;
+}
+
 double region_median_width_rad(const cv::Mat& mask, const Region& r, const PanoramaSpec& spec) {
   if (mask.type() != CV_8UC1 || mask.cols != spec.width_px || mask.rows != spec.height_px) return 0.0;
   const Component comp = region_component(mask, r, 0);

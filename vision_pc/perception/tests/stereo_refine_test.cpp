@@ -437,3 +437,119 @@ TEST(OccludedBottom, OwnBottomOnFreeFloorOrOverTheWallIsMeasured) {
   EXPECT_NEAR(*h.height_m, 1.0, 0.05);
   EXPECT_NEAR(h.point_m.z(), 0.5 * (-0.6 + 0.40), 0.03);
 }
+
+TEST(RegionEndBand, TopAndBottomShareOfTheRegionsRows) {
+  pp::PanoramaSpec spec;
+  cv::Mat mask = cv::Mat::zeros(spec.height_px, spec.width_px, CV_8UC1);
+  mask(cv::Rect(100, 20, 4, 40)).setTo(255);  // rows 20..59
+  mask(cv::Rect(104, 50, 2, 10)).setTo(255);  // wider at the bottom
+  const auto regions = pp::extract_regions(mask, cv::Mat(), cv::Mat::zeros(mask.size(), CV_8UC3), spec, 5);
+  ASSERT_EQ(regions.size(), 1u);
+  cv::Mat band;
+  const pp::Region top = pp::region_end_band(mask, regions[0], spec, true, 0.25, band);
+  EXPECT_EQ(top.area_px, 10.0 * 4);  // rows 20..29
+  EXPECT_EQ(top.bbox, cv::Rect(100, 20, 4, 10));
+  EXPECT_EQ(cv::countNonZero(band), 40);
+  EXPECT_NEAR(top.row, 24.5, 1e-9);
+  const pp::Region bottom = pp::region_end_band(mask, regions[0], spec, false, 0.25, band);
+  EXPECT_EQ(bottom.area_px, 10.0 * 6);  // rows 50..59, 6 columns
+  EXPECT_EQ(bottom.bbox, cv::Rect(100, 50, 6, 10));
+  EXPECT_EQ(pp::region_end_band(mask, regions[0], spec, true, 0.0, band).area_px, 2.0 * 4) << "at least 2 rows";
+  EXPECT_EQ(pp::region_end_band(cv::Mat::zeros(5, 5, CV_8UC1), regions[0], spec, true, 0.25, band).area_px, 0.0);
+}
+
+namespace {
+
+// A textured flat strip (an arm) 0.6 × 0.12 m, centre `centre`, tilted by `tilt_rad` about the
+// horizontal axis across the line of sight: positive brings its bottom end nearer the rig. In front
+// of the far wall; rendered through the camera model, with both cameras' panorama masks of it.
+struct TiltedStrip {
+  pg::Rig rig = Scene::half_size(pg::default_rig());
+  pg::StereoRig stereo{rig};
+  pp::PanoramaSpec spec;
+  Eigen::Vector3d centre, along, across, normal;  // along: from the top end to the bottom end
+  static constexpr double kHalfLengthM = 0.3, kHalfWidthM = 0.06;
+  cv::Mat bgr1, bgr3, mask1, mask3;
+  pp::Region r1, r3;
+  TiltedStrip(const Eigen::Vector3d& centre_m, double tilt_rad) : centre(centre_m) {
+    const auto ring = pg::PanoramaSpec::for_mirror(rig.omni1.mirror, 720, 2, pg::PanoramaProjection::kEquirectangular);
+    spec.width_px = 720;
+    spec.elevation_min_rad = ring.elevation_min_rad;
+    spec.elevation_max_rad = ring.elevation_max_rad;
+    spec.height_px = static_cast<int>(std::lround((ring.elevation_max_rad - ring.elevation_min_rad) / (0.5 * kDeg)));
+    const Eigen::Vector3d radial = Eigen::Vector3d(centre.x(), centre.y(), 0.0).normalized();
+    along = -std::sin(tilt_rad) * radial - std::cos(tilt_rad) * Eigen::Vector3d::UnitZ();
+    across = Eigen::Vector3d::UnitZ().cross(radial);
+    normal = along.cross(across);
+    auto grey = [&](const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+      Eigen::Vector3d x;
+      return hit(o, d, x) ? texture((x - centre).dot(along) * 50.0, (x - centre).dot(across) * 50.0) : far_wall_grey(o, d);
+    };
+    bgr1 = render_omni(stereo.camera1(), grey);
+    bgr3 = render_omni(stereo.camera3(), grey);
+    mask1 = strip_mask(rig.f1(), r1);
+    mask3 = strip_mask(rig.f3(), r3);
+  }
+  bool hit(const Eigen::Vector3d& o, const Eigen::Vector3d& d, Eigen::Vector3d& x) const {
+    const double dn = d.dot(normal);
+    if (std::fabs(dn) < 1e-9) return false;
+    const double t = (centre - o).dot(normal) / dn;
+    if (t <= 0) return false;
+    x = o + t * d;
+    return std::fabs((x - centre).dot(along)) <= kHalfLengthM && std::fabs((x - centre).dot(across)) <= kHalfWidthM;
+  }
+  cv::Mat strip_mask(const Eigen::Vector3d& view, pp::Region& region) const {
+    cv::Mat m = cv::Mat::zeros(spec.height_px, spec.width_px, CV_8UC1);
+    for (int i = 0; i < spec.height_px; ++i)
+      for (int j = 0; j < spec.width_px; ++j) {
+        Eigen::Vector3d x;
+        if (hit(view, spec.direction(j, i), x)) m.at<std::uint8_t>(i, j) = 255;
+      }
+    const auto regions = pp::extract_regions(m, cv::Mat(), cv::Mat::zeros(m.size(), CV_8UC3), spec, 10);
+    EXPECT_EQ(regions.size(), 1u);
+    if (!regions.empty()) region = regions[0];
+    return m;
+  }
+  pp::StereoObject report() const {
+    const pp::Pipeline p(rig, occlusion_config());
+    EXPECT_EQ(p.panorama().height_px, spec.height_px);
+    pp::StereoObject o;
+    o.r1 = r1, o.r3 = r3;
+    const Eigen::Vector3d dir = spec.direction(r1.col, r1.row);
+    o.point_m = rig.f1() + std::hypot(centre.x() - rig.f1().x(), centre.y() - rig.f1().y()) / std::hypot(dir.x(), dir.y()) * dir;
+    std::vector<pp::StereoObject> objs{o};
+    p.refine(objs, bgr1, bgr3, mask1, mask3, Eigen::Matrix3d::Identity());
+    return objs[0];
+  }
+  double elevation_error_rad(const pp::StereoObject& o) const {
+    const Eigen::Vector3d v = centre - rig.f2();
+    return o.elevation_rad - std::atan2(v.z(), std::hypot(v.x(), v.y()));
+  }
+};
+
+}  // namespace
+
+TEST(TiltedExtent, AnExtentAboveTheFloorWithItsBottomNearerIsCentredOnItsEnds) {
+  // An arm swung 50° toward the rig, its centre 1.8 m away and 0.45 m below F2, well above the floor:
+  // put at the object's depth, its nearer bottom edge is too low (1.0° low without the rule).
+  const Eigen::Vector3d centre(1.8 * std::cos(60 * kDeg), 1.8 * std::sin(60 * kDeg), pg::default_rig().h_m - 0.45);
+  const TiltedStrip forward(centre, 50 * kDeg);
+  ASSERT_GT(forward.r1.area_px, 100.0);
+  const pp::StereoObject o = forward.report();
+  ASSERT_TRUE(o.refined);
+  EXPECT_FALSE(o.stands);
+  EXPECT_LT(std::fabs(forward.elevation_error_rad(o)), 0.3 * kDeg) << forward.elevation_error_rad(o) / kDeg;
+
+  // Upright (no tilt): nothing to correct, the extent centre as before.
+  const TiltedStrip upright(centre, 0.0);
+  const pp::StereoObject u = upright.report();
+  ASSERT_TRUE(u.refined);
+  EXPECT_LT(std::fabs(upright.elevation_error_rad(u)), 0.3 * kDeg) << upright.elevation_error_rad(u) / kDeg;
+
+  // Its bottom farther (swung back): not corrected (a farther bottom may be hidden or revealed
+  // background), so the edge put at the object's depth is too high.
+  const TiltedStrip back(centre, -50 * kDeg);
+  const pp::StereoObject b = back.report();
+  ASSERT_TRUE(b.refined);
+  EXPECT_GT(back.elevation_error_rad(b), 0.4 * kDeg) << back.elevation_error_rad(b) / kDeg;
+}

@@ -16,6 +16,7 @@
 #include <optional>
 #include <string>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "panohead/geometry/rig.hpp"
@@ -170,6 +171,11 @@ class Pipeline {
  private:
   // The band correlation of PipelineConfig::occluder_depth_share for object o (its point at its depth).
   bool bottom_hidden_by_occluder(const StereoObject& o, const cv::Mat& bgr1, const cv::Mat& bgr3, const cv::Mat& mask1) const;
+  // For an extent whose ends may lie at different depths: each edge's horizontal distance minus the
+  // whole region's correlated one (top, bottom), or nothing when the object is not tilted in depth.
+  std::optional<std::pair<double, double>> end_depth_offsets(const StereoObject& o, const ElevationExtent& e1,
+                                                             double surface_depth_m, double height_m, const cv::Mat& bgr1,
+                                                             const cv::Mat& bgr3, const cv::Mat& mask1) const;
   PipelineConfig config_;
   geometry::Rig rig_;
   geometry::StereoRig stereo_;

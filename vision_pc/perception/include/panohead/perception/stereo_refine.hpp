@@ -89,6 +89,13 @@ ElevationExtent region_elevation_extent(const cv::Mat& mask, const cv::Mat& vali
 Region region_bottom_band(const cv::Mat& mask, const cv::Mat& valid, const Region& r, const PanoramaSpec& spec,
                           int skip_rows, int rows, cv::Mat& band);
 
+// The region's (largest component inside r.bbox) own pixels in its first (`top`) or last `share` of
+// rows (at least 2 rows): the part of it nearest its top or bottom edge. Written into `band` (CV_8UC1,
+// panorama-sized, 255 on the band); the returned Region has the band's bbox and centroid (area 0 when
+// the region is empty).
+Region region_end_band(const cv::Mat& mask, const Region& r, const PanoramaSpec& spec, bool top, double share,
+                       cv::Mat& band);
+
 // Median over the rows of the region (largest component inside r.bbox) of its angular width, rad of
 // azimuth: the width of a person's body without the swing of arms or legs. 0 when empty.
 double region_median_width_rad(const cv::Mat& mask, const Region& r, const PanoramaSpec& spec);
