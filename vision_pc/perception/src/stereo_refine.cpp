@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 #include <opencv2/imgproc.hpp>
+#include <utility>
 #include <vector>
 
 namespace panohead::perception {
@@ -44,6 +45,17 @@ Component region_component(const cv::Mat& mask, const Region& r, int margin_px) 
   if (margin_px > 0 && best > 0)
     cv::dilate(c.mask, c.mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * margin_px + 1, 2 * margin_px + 1)));
   return c;
+}
+
+// The component's first and last rows holding a pixel, in crop rows ({-1, -1} when it has none).
+std::pair<int, int> component_rows(const Component& c) {
+  int row_min = -1, row_max = -1;
+  for (int i = 0; i < c.mask.rows; ++i)
+    if (cv::countNonZero(c.mask.row(i)) > 0) {
+      if (row_min < 0) row_min = i;
+      row_max = i;
+    }
+  return {row_min, row_max};
 }
 
 double elevation_of(const Eigen::Vector3d& d) { return std::atan2(d.z(), std::hypot(d.x(), d.y())); }
@@ -278,12 +290,7 @@ ElevationExtent region_elevation_extent(const cv::Mat& mask, const cv::Mat& vali
   if (mask.type() != CV_8UC1 || mask.cols != spec.width_px || mask.rows != spec.height_px) return e;
   const Component comp = region_component(mask, r, 0);
   if (comp.mask.empty()) return e;
-  int row_min = -1, row_max = -1;
-  for (int i = 0; i < comp.mask.rows; ++i)
-    if (cv::countNonZero(comp.mask.row(i)) > 0) {
-      if (row_min < 0) row_min = i;
-      row_max = i;
-    }
+  auto [row_min, row_max] = component_rows(comp);
   if (row_min < 0) return e;
   row_min += comp.y0, row_max += comp.y0;
   e.top_seen = row_min > 0;
@@ -311,9 +318,7 @@ Region region_bottom_band(const cv::Mat& mask, const cv::Mat& valid, const Regio
   if (mask.type() != CV_8UC1 || mask.cols != spec.width_px || mask.rows != spec.height_px || rows <= 0) return out;
   const Component comp = region_component(mask, r, 0);
   if (comp.mask.empty()) return out;
-  int row_max = -1;
-  for (int i = 0; i < comp.mask.rows; ++i)
-    if (cv::countNonZero(comp.mask.row(i)) > 0) row_max = i;
+  const int row_max = component_rows(comp).second;
   if (row_max < 0) return out;
   const int first = comp.y0 + row_max + skip_rows + 1, last = std::min(spec.height_px - 1, first + rows - 1);
   int col_lo = -1, col_hi = -1;
@@ -348,12 +353,7 @@ Region region_end_band(const cv::Mat& mask, const Region& r, const PanoramaSpec&
   if (mask.type() != CV_8UC1 || mask.cols != spec.width_px || mask.rows != spec.height_px) return out;
   const Component comp = region_component(mask, r, 0);
   if (comp.mask.empty()) return out;
-  int row_min = -1, row_max = -1;
-  for (int i = 0; i < comp.mask.rows; ++i)
-    if (cv::countNonZero(comp.mask.row(i)) > 0) {
-      if (row_min < 0) row_min = i;
-      row_max = i;
-    }
+  const auto [row_min, row_max] = component_rows(comp);
   if (row_min < 0) return out;
   const int rows = std::max(2, static_cast<int>(std::lround(share * (row_max - row_min + 1))));
   const int first = top ? row_min : std::max(row_min, row_max - rows + 1);

@@ -21,6 +21,23 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
+// One frame of track `t` seen as one extent (top, height, whether it stands on the floor) at (x, y),
+// its point the visible part's extent centre: apply_remembered_heights' centre z (rig frame).
+double remembered_centre_z(std::unordered_map<int, pp::RememberedExtent>& memory, const pp::Track& t,
+                           const pp::HiddenBottomRule& hidden, const Eigen::Vector3d& f2, double x, double y,
+                           double top_z_m, double height_m, bool stands) {
+  pp::FrameResult r;
+  pp::StereoObject o;
+  o.top_z_m = top_z_m;
+  o.height_m = height_m;
+  o.stands = stands;
+  o.point_m = Eigen::Vector3d(x, y, top_z_m - 0.5 * height_m);
+  r.detections = {o};
+  r.tracks = {t};
+  pp::apply_remembered_heights(memory, r, Eigen::Matrix3d::Identity(), 0.1, f2, hidden);
+  return r.detections[0].point_m.z();
+}
+
 // A thin upright object at (x, y), heights [z_lo, z_hi] (rig frame), drawn into camera c's panorama
 // mask: the rows between its top and bottom seen from that camera, 5 columns about its azimuth.
 pp::Region draw(const pp::PanoramaSpec& spec, const Eigen::Vector3d& view, double x, double y, double z_lo, double z_hi,
@@ -250,17 +267,9 @@ TEST(PipelineDirection, HiddenBottomTakesItsCentreFromTheRememberedHeight) {
   pp::Track t;
   t.id = 7;
   t.observation = 0;
+  // Stands: as refine() says of its visible extent, the bottom edge at the floor.
   auto frame = [&](double top_z_m, double height_m) {
-    pp::FrameResult r;
-    pp::StereoObject o;
-    o.top_z_m = top_z_m;
-    o.height_m = height_m;
-    o.stands = true;  // as refine() says of its visible extent: the bottom edge at the floor
-    o.point_m = Eigen::Vector3d(3.0, -1.0, top_z_m - 0.5 * height_m);  // the visible part's extent centre
-    r.detections = {o};
-    r.tracks = {t};
-    pp::apply_remembered_heights(memory, r, Eigen::Matrix3d::Identity(), 0.1, f2, hidden);
-    return r.detections[0].point_m.z();
+    return remembered_centre_z(memory, t, hidden, f2, 3.0, -1.0, top_z_m, height_m, true);
   };
   EXPECT_NEAR(frame(0.30, 1.65), 0.30 - 0.825, 1e-12) << "seen whole";
   // The legs go behind a sofa: the bottom edge seen is the sofa's (0.85 m visible), the top stays.
@@ -298,16 +307,7 @@ TEST(PipelineDirection, AnExtentAboveTheFloorIsNotRememberedSoAShorterOneIsMeasu
   t.id = 3;
   t.observation = 0;
   auto frame = [&](double top_z_m, double height_m, bool stands) {
-    pp::FrameResult r;
-    pp::StereoObject o;
-    o.top_z_m = top_z_m;
-    o.height_m = height_m;
-    o.stands = stands;
-    o.point_m = Eigen::Vector3d(1.5, 0.8, top_z_m - 0.5 * height_m);
-    r.detections = {o};
-    r.tracks = {t};
-    pp::apply_remembered_heights(memory, r, Eigen::Matrix3d::Identity(), 0.1, f2, hidden);
-    return r.detections[0].point_m.z();
+    return remembered_centre_z(memory, t, hidden, f2, 1.5, 0.8, top_z_m, height_m, stands);
   };
   EXPECT_NEAR(frame(0.05, 0.55, false), 0.05 - 0.275, 1e-12) << "seen whole";
   EXPECT_EQ(memory.count(3), 0u) << "above the floor: not remembered";
