@@ -639,16 +639,20 @@ def check_no_interpenetration(sc: Scenario, tolerance_m: float = 0.005, substeps
     its centre where the body hides it: refuse the scenario instead. Checked at every frame and
     `substeps` times in between (a swing can pass through and out within one frame interval)."""
     times = [sc.stamp_s(0) + k / (sc.fps * substeps) for k in range((sc.frames - 1) * substeps + 1)]
+    # Each object's round parts as core segments, once per instant (not once per pair).
+    segments = []
+    for o in sc.objects:
+        per_time = []
+        for t in times:
+            R, p = o.pose(t)
+            per_time.append([seg for part in o.parts if (seg := _core_segment(part, R, p)) is not None])
+        segments.append(per_time)
     for i, a in enumerate(sc.objects):
-        for b in sc.objects[i + 1:]:
-            for t in times:
-                (Ra, pa), (Rb, pb) = a.pose(t), b.pose(t)
-                for pa_ in a.parts:
-                    sa = _core_segment(pa_, Ra, pa)
-                    for pb_ in b.parts:
-                        sb = _core_segment(pb_, Rb, pb)
-                        if sa is None or sb is None:
-                            continue
+        for j in range(i + 1, len(sc.objects)):
+            b = sc.objects[j]
+            for k, t in enumerate(times):
+                for sa in segments[i][k]:
+                    for sb in segments[j][k]:
                         gap = _segment_distance(sa[0], sa[1], sb[0], sb[1]) - sa[2] - sb[2]
                         if gap < -tolerance_m:
                             raise ScenarioError(
