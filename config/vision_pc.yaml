@@ -54,6 +54,9 @@ segmentation:                        # perception.md: ego-motion prediction + ro
                                      #   stored samples are exact, so δ = 0, no parallax test, and light must keep the texture in
                                      #   place, where the background is the median of still samples (the held value and the median
                                      #   of all samples keep the tolerance); case 3 F1 0.356 -> 0.549, docs/perception.md (c3on)
+  ghost_moving_now: true             # a ghost region's part where frame t differs from t−1, t−2 and the background returns to the
+                                     #   mask when a piece of it (≥ min_area_px) had t−1 differ from the background too (not the frame
+                                     #   an object leaves): a mover over its own stored copy; case 3 F1 0.549 -> 0.806 (c3three)
 
 matching:                            # 1-omni ↔ 3-omni region matching
   max_gap_deg: 2.0                   # [0.1, 10] deg; centroid rays must pass within this (epipolar constraint)

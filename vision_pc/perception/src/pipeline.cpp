@@ -79,6 +79,7 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
   s.bootstrap = seg.boolean("bootstrap", s.bootstrap);
   s.relabel_by_differencing = seg.boolean("relabel_by_differencing", s.relabel_by_differencing);
   s.exact_when_still = seg.boolean("exact_when_still", s.exact_when_still);
+  s.ghost_moving_now = seg.boolean("ghost_moving_now", s.ghost_moving_now);
 
   const auto m = root.section("matching");
   c.match.max_gap_rad = m.number("max_gap_deg", 0.1, 10.0, c.match.max_gap_rad / kDeg) * kDeg;

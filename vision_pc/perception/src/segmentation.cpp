@@ -653,6 +653,18 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
       else cv::bitwise_or(fused_ghosts, parts, fused_ghosts);
     }
   }
+  // A ghost is the place an object left: once it left, frame t there equals t−1 (static), and at
+  // the frame it leaves t−1 still equals the background (the object). A part that differs from
+  // t−1, t−2 and the background while t−1 differed from the background too is moving now: an arm
+  // swinging back over its own stored copy (hil.eval case 3), whose region the outline test drops.
+  if (config_.ghost_moving_now && !bootstrap && !ghosts.empty() && !changed.empty() && stack_.size() >= 2 &&
+      cv::countNonZero(ghosts) > 0) {
+    cv::Mat parts = rescue_moving_now_from_ghosts(seen_gray, background, changed, ghosts, mask_);
+    if (!parts.empty()) {
+      if (fused_ghosts.empty()) fused_ghosts = parts;
+      else cv::bitwise_or(fused_ghosts, parts, fused_ghosts);
+    }
+  }
   if (!ghosts.empty()) cv::dilate(ghosts, ghosts, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
   // Static regions leave the output but stay out of the background (they are stored as moving):
   // a mover that only paused (an oscillation's turning point) must not be learnt, and one that
@@ -951,6 +963,88 @@ cv::Mat MotionSegmenter::rescue_movers_from_ghosts(const cv::Mat& changed, const
     }
   }
   return parts;
+}
+
+cv::Mat MotionSegmenter::rescue_moving_now_from_ghosts(const cv::Mat& cur, const cv::Mat& background,
+                                                      const cv::Mat& changed, cv::Mat& ghosts, cv::Mat& mask) const {
+  // Three-frame differencing inside the ghost regions' changed pixels: "moving" where frame t
+  // differs from t−1, from t−2 and from the background. At the frame an object leaves, its place
+  // does too, but there t−1 still showed the object, as the background does: a part of at least
+  // min_area_px moving where t−1 also differed from the background (a seed) is a mover. The moving
+  // parts a seed touches (its leading edge, over pixels that were background at t−1) return to
+  // `mask` and leave `ghosts`; the rest of their regions is returned (stored as moving, not
+  // absorbed: a region with a mover in it is no place left).
+  cv::Mat candidates;
+  cv::bitwise_and(ghosts, changed, candidates);
+  if (cv::countNonZero(candidates) < config_.min_area_px) return {};
+  const double sigma_d = difference_sigma(cur);
+  const auto s2 = static_cast<float>(sigma_d * sigma_d);
+  const auto delta2 = static_cast<float>(misregistration_px() * misregistration_px());
+  const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
+  cv::Mat moving = cv::Mat::zeros(cur.size(), CV_8UC1), seed = moving.clone();
+  for (int i = 0; i < cur.rows; ++i) {
+    const auto* cd = candidates.ptr<std::uint8_t>(i);
+    if (!any_set(cd, cur.cols)) continue;
+    const float* c = cur.ptr<float>(i);
+    const float* a = stack_[0].gray.ptr<float>(i);
+    const float* b = stack_[1].gray.ptr<float>(i);
+    const float* g = background.ptr<float>(i);
+    const float* g2 = gradient_noise_.ptr<float>(i);
+    auto* mv = moving.ptr<std::uint8_t>(i);
+    auto* sd = seed.ptr<std::uint8_t>(i);
+    for (int j = 0; j < cur.cols; ++j) {
+      if (!cd[j]) continue;
+      const float lim = thr2 * (s2 + delta2 * g2[j]);
+      const float da = c[j] - a[j], db = c[j] - b[j], dg = c[j] - g[j], ag = a[j] - g[j];
+      const bool now = da * da > lim && db * db > lim && dg * dg > lim;  // NaN (unseen) compares false
+      mv[j] = now ? 255 : 0;
+      sd[j] = now && ag * ag > lim ? 255 : 0;
+    }
+  }
+  clean_mask(seed, config_.close_px, config_.open_px);
+  cv::bitwise_and(seed, ghosts, seed);
+  cv::Mat seed_labels, seed_stats, centroids;
+  const int n_seed = cv::connectedComponentsWithStats(seed, seed_labels, seed_stats, centroids, 8, CV_32S);
+  std::vector<char> big(static_cast<std::size_t>(n_seed), 0);
+  bool any = false;
+  for (int k = 1; k < n_seed; ++k) {
+    big[static_cast<std::size_t>(k)] = seed_stats.at<int>(k, cv::CC_STAT_AREA) >= config_.min_area_px;
+    any = any || big[static_cast<std::size_t>(k)];
+  }
+  if (!any) return {};
+  clean_mask(moving, config_.close_px, config_.open_px);
+  cv::bitwise_and(moving, ghosts, moving);
+  cv::Mat moving_labels, regions;
+  const int n_moving = cv::connectedComponents(moving, moving_labels, 8, CV_32S);
+  const int n_regions = cv::connectedComponents(ghosts, regions, 8, CV_32S);
+  std::vector<char> grown(static_cast<std::size_t>(n_moving), 0), hit(static_cast<std::size_t>(n_regions), 0);
+  for (int i = 0; i < cur.rows; ++i) {
+    const int* sl = seed_labels.ptr<int>(i);
+    const int* ml = moving_labels.ptr<int>(i);
+    const int* r = regions.ptr<int>(i);
+    for (int j = 0; j < cur.cols; ++j)
+      if (big[static_cast<std::size_t>(sl[j])]) {
+        grown[static_cast<std::size_t>(ml[j])] = 1;
+        hit[static_cast<std::size_t>(r[j])] = 1;
+      }
+  }
+  grown[0] = 0;
+  cv::Mat rest = cv::Mat::zeros(cur.size(), CV_8UC1);
+  for (int i = 0; i < cur.rows; ++i) {
+    const int* sl = seed_labels.ptr<int>(i);
+    const int* ml = moving_labels.ptr<int>(i);
+    const int* r = regions.ptr<int>(i);
+    auto* gh = ghosts.ptr<std::uint8_t>(i);
+    auto* mk = mask.ptr<std::uint8_t>(i);
+    auto* rs = rest.ptr<std::uint8_t>(i);
+    for (int j = 0; j < cur.cols; ++j) {
+      if (!hit[static_cast<std::size_t>(r[j])]) continue;
+      gh[j] = 0;
+      if (big[static_cast<std::size_t>(sl[j])] || grown[static_cast<std::size_t>(ml[j])]) mk[j] = 255;
+      else rs[j] = 255;
+    }
+  }
+  return rest;
 }
 
 cv::Mat MotionSegmenter::remove_fused_ghosts(const cv::Mat& changed, const EdgeImages& cur_edge,

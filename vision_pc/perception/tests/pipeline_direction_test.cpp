@@ -219,6 +219,20 @@ TEST(PipelineDirection, ExactWhenStillIsReadAndCheckedAndTheFileEqualsTheBuiltIn
             pp::PipelineConfig{}.segmentation.exact_when_still);
 }
 
+TEST(PipelineDirection, GhostMovingNowIsReadAndCheckedAndTheFileEqualsTheBuiltIn) {
+  namespace pc = panohead::config;
+  auto read = [](const std::string& yaml) {
+    const auto r = pc::Reader::from_string(yaml);
+    return pp::read_pipeline_config(r.root());
+  };
+  EXPECT_TRUE(read("segmentation: {ghost_moving_now: true}\n").segmentation.ghost_moving_now);
+  EXPECT_FALSE(read("segmentation: {ghost_moving_now: false}\n").segmentation.ghost_moving_now);
+  expect_refused_naming_key("segmentation", "ghost_moving_now", {"1.5", "x"});
+  const auto file = pc::Reader::from_file(std::string(PANOHEAD_SOURCE_DIR) + "/config/vision_pc.yaml");
+  EXPECT_EQ(pp::read_pipeline_config(file.root()).segmentation.ghost_moving_now,
+            pp::PipelineConfig{}.segmentation.ghost_moving_now);
+}
+
 TEST(PipelineDirection, BottomCutObjectTakesItsCentreFromTheRememberedHeight) {
   const Eigen::Vector3d f2(0, 0, 0.07);
   const pp::HiddenBottomRule hidden;

@@ -688,6 +688,45 @@ TEST(Segmentation, ExactWhenStillLightMustKeepTheTextureInPlace) {
   EXPECT_EQ(found(true, true), 1u) << "moved by a pixel: motion";
 }
 
+// A textured bar 6 px wide, rows 30–65 (hil.eval case 3's arm), its texture moving with it, with
+// its left edge at `col`.
+void draw_textured_bar(cv::Mat& f, const cv::Mat& texture, int col) {
+  for (int i = 30; i < 66; ++i)
+    for (int j = 0; j < 6; ++j) f.at<cv::Vec3b>(i, col + j) = texture.at<cv::Vec3b>(i - 20, 10 + 3 * j) / 2 + cv::Vec3b::all(120);
+}
+
+TEST(Segmentation, GhostMovingNowFindsABarSwingingOverItsOwnStoredCopy) {
+  // The bar rests 14 frames (the stack and the held background learn it), then swings ±3 px about
+  // its rest place with case 3's 4.5-frame period. Swinging back over its stored copy, the region
+  // (the bar fused with the copy it uncovers) has its outline in the background and is judged a
+  // ghost whole; the part of it that differs from t−1, t−2 and the background while t−1 also
+  // differed from the background is the bar now. Found in 20 of the 23 frames off its rest place
+  // (16 without), and no region lies away from the bar.
+  const auto found = [](bool moving_now) {
+    const World w;
+    SegmentationConfig c;
+    c.ghost_moving_now = moving_now;
+    MotionSegmenter seg(w.spec, w.valid, c);
+    int n = 0;
+    for (int t = 0; t < 40; ++t) {
+      cv::Mat f = w.frame(Eigen::Matrix3d::Identity(), {});
+      const int col = 100 + (t < 14 ? 0 : static_cast<int>(std::lround(3.0 * std::sin(2 * std::numbers::pi * (t - 14) / 4.5))));
+      draw_textured_bar(f, w.obj, col);
+      const auto regions = seg.process(f, Eigen::Matrix3d::Identity(), true);
+      if (t < 14) continue;
+      bool hit = false;
+      for (const auto& r : regions) {
+        EXPECT_LT(std::fabs(r.col - (col + 2.5)), 6.0) << "t = " << t << ": a region away from the bar";
+        hit = hit || std::fabs(r.col - (col + 2.5)) < 2.0;
+      }
+      n += col != 100 && hit;
+    }
+    return n;
+  };
+  EXPECT_GE(found(true), 20) << "of 23 frames off its rest place";
+  EXPECT_LE(found(false), 16) << "the synthetic swing no longer tells the rule apart";
+}
+
 TEST(Segmentation, EdgeImagesTreatUnseenPixelsAsZero) {
   // The ghost tests sum outline strengths along a region's boundary: one NaN there (a background
   // pixel with too few samples, next to the mirror ring) made the sum NaN and the test false.

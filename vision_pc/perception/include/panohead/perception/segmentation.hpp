@@ -18,7 +18,9 @@
 //   6. ghosts (an object that was background and left): its outline (the edges across it,
 //      across_outline) is in the background, not in frame t — removed, and absorbed into the
 //      background once static (unchanged since t−1: a mover whose own copy the background holds a
-//      few pixels behind can pass the outline test);
+//      few pixels behind can pass the outline test); a part of a ghost region that differs from
+//      t−1, t−2 and the background, seeded where t−1 differed from the background too, is a mover
+//      over its own stored copy and stays (ghost_moving_now);
 //   7. illumination, not motion: a flagged pixel whose 5×5 neighbourhood keeps its texture
 //      (normalised cross-correlation with the background ≥ shadow_ncc) while its brightness changed
 //      by a factor in [1/shadow_ratio_max, shadow_ratio_max] is a shadow or a local lighting change;
@@ -73,6 +75,10 @@ struct SegmentationConfig {
   // background is the median of still samples (not a fallback: held value, median of all samples;
   // see docs/perception.md).
   bool exact_when_still = true;
+  // A ghost region's part where frame t differs from t−1, t−2 and the background is moving now
+  // when a piece of it (≥ min_area_px) also had t−1 differ from the background (not the frame an
+  // object leaves): it returns to the mask (a mover swinging back over its own stored copy).
+  bool ghost_moving_now = true;
 };
 
 struct Region {
@@ -157,6 +163,8 @@ class MotionSegmenter {
   cv::Mat remove_static_regions(const cv::Mat& changed, cv::Mat& mask, const cv::Mat& movers_at_last = cv::Mat()) const;
   cv::Mat rescue_movers_from_ghosts(const cv::Mat& changed, const EdgeImages& cur_edge, const EdgeImages& bg_edge,
                                     cv::Mat& ghosts, cv::Mat& mask) const;
+  cv::Mat rescue_moving_now_from_ghosts(const cv::Mat& cur, const cv::Mat& background, const cv::Mat& changed,
+                                        cv::Mat& ghosts, cv::Mat& mask) const;
   void suppress_misregistration(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
   void suppress_local_illumination(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
   cv::Mat remove_ghosts(const EdgeImages& cur_edge, const EdgeImages& bg_edge, cv::Mat& mask) const;
