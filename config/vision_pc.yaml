@@ -86,6 +86,10 @@ stereo:
                                      #   floor whose band just below (1-omni) correlates nearer than (1 − this) × the
                                      #   object's depth is an occluder's top (crate, sofa): centre = middle of top and
                                      #   floor (or top − half the remembered height) (0: off)
+  cut_uncorrelated_bottom: true      # extent_centre (needs floor_z_m, refine): an extent > 0.1 m above the floor whose
+                                     #   region's bottom quarter (1-omni) does not correlate while its top quarter does
+                                     #   ends at that quarter's top in both cameras (the place an arm raised off its rest
+                                     #   pose just left, fused below it), and no occluder is looked for below (false: off)
 
 tracking:
   gate_deg: 15.0                     # [0.5, 45] deg around the predicted direction

@@ -131,6 +131,7 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
   c.hidden_bottom.height_share = st.number("hidden_bottom_share", 0.0, 0.9, c.hidden_bottom.height_share);
   c.hidden_bottom.top_tolerance_m = st.number("hidden_bottom_top_tolerance_m", 0.0, 1.0, c.hidden_bottom.top_tolerance_m);
   c.occluder_depth_share = st.number("occluder_depth_share", 0.0, 0.9, c.occluder_depth_share);
+  c.cut_uncorrelated_bottom = st.boolean("cut_uncorrelated_bottom", c.cut_uncorrelated_bottom);
   // The floor's height is an installation parameter: base-frame z in m, or "none" (not known: no prior).
   if (st.has("floor_z_m")) {
     const std::string floor = st.text("floor_z_m");
@@ -337,6 +338,22 @@ std::optional<std::pair<double, double>> Pipeline::end_depth_offsets(const Stere
                                    end[1].depth_m - surface_depth_m + per_rad * (e1.bottom_rad - el[1])};
 }
 
+std::optional<std::pair<double, double>> Pipeline::uncorrelated_bottom_cut(const StereoObject& o, const cv::Mat& bgr1,
+                                                                          const cv::Mat& bgr3, const cv::Mat& mask1,
+                                                                          const cv::Mat& mask3) const {
+  cv::Mat band;
+  const Region top = region_end_band(mask1, o.r1, spec_, true, kEndBandShare, band);
+  if (top.area_px <= 0 || !refiner_.refine(bgr1, bgr3, band, top, o.point_m).valid) return std::nullopt;
+  const Region bottom = region_end_band(mask1, o.r1, spec_, false, kEndBandShare, band);
+  if (bottom.area_px <= 0) return std::nullopt;
+  const RefinedDepth r = refiner_.refine(bgr1, bgr3, band, bottom, o.point_m);
+  if (r.valid) return std::nullopt;
+  // 3-omni's region is cut by the same share of its rows (its own bottom quarter).
+  const Region bottom3 = region_end_band(mask3, o.r3, spec_, false, kEndBandShare, band);
+  if (bottom3.area_px <= 0) return std::nullopt;
+  return std::pair<double, double>{spec_.row_to_elevation(bottom.bbox.y - 0.5), spec_.row_to_elevation(bottom3.bbox.y - 0.5)};
+}
+
 void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, const cv::Mat& bgr3,
                       const cv::Mat& mask1, const cv::Mat& mask3, const Eigen::Matrix3d& r_base_rig) const {
   // The time of the full-res step grows with the number of objects (a segmentation that fails, e.g.
@@ -380,8 +397,8 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
       const Region* reg[2] = {&o.r1, &o.r3};
       const Eigen::Vector3d view[2] = {rig_.f1(), rig_.f3()};
       const Eigen::Vector3d x_b = r_base_rig * o.point_m;
-      const ElevationExtent ext[2] = {region_elevation_extent(mask1, maps_[0].valid, o.r1, spec_),
-                                      region_elevation_extent(mask3, maps_[1].valid, o.r3, spec_)};
+      ElevationExtent ext[2] = {region_elevation_extent(mask1, maps_[0].valid, o.r1, spec_),
+                                region_elevation_extent(mask3, maps_[1].valid, o.r3, spec_)};
       // Each edge's horizontal distance from the camera: the object's, plus (for a tilted object) the
       // difference between that end's depth and the whole region's (end_depth_offsets, below).
       auto extent_sums = [&](double top_offset_m, double bottom_offset_m, double& top_sum, double& centre_sum,
@@ -414,8 +431,21 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
       // A bottom edge at the floor is where the object stands (its own: the floor just in front of a
       // far person's feet correlates nearer than the person too); only one above it can be an
       // occluder's top (and only there would the floor prior change the centre).
-      const bool occluded = n_full > 0 && floor_z && bottom_sum / n_full > *floor_z + kFloorContactM &&
-                            refine_it[static_cast<std::size_t>(&o - objects.data())] &&
+      const bool above_floor = n_full > 0 && floor_z && bottom_sum / n_full > *floor_z + kFloorContactM;
+      // An extent above the floor whose bottom quarter does not correlate while its top quarter does:
+      // that end is not the object's surface but the place it just left, fused below it (hil.eval
+      // case 3, an arm raised off its rest place: the background holds the arm there). Its bottom
+      // is taken at that quarter's top in both cameras, and nothing below it is an occluder's top.
+      bool bottom_cut = false;
+      if (config_.cut_uncorrelated_bottom && above_floor && surface_depth_m && ext[0].top_seen && ext[0].bottom_seen &&
+          ext[1].bottom_seen) {
+        if (const auto cut = uncorrelated_bottom_cut(o, bgr1, bgr3, mask1, mask3)) {
+          ext[0].bottom_rad = cut->first, ext[1].bottom_rad = cut->second;
+          extent_sums(0.0, 0.0, top_sum, centre_sum, height_sum, bottom_sum, n_top, n_full);
+          bottom_cut = true;
+        }
+      }
+      const bool occluded = above_floor && !bottom_cut && refine_it[static_cast<std::size_t>(&o - objects.data())] &&
                             bottom_hidden_by_occluder(o, bgr1, bgr3, mask1);
       if (n_full > 0 && !occluded) {
         o.stands = !floor_z || bottom_sum / n_full <= *floor_z + kFloorContactM;
@@ -423,7 +453,7 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
         // swung toward the cameras, hil.eval case 3) can have its ends at different depths, and an
         // edge put at the object's depth is then off by the end's depth difference (the nearer hand
         // of a forward-swung arm ≈ 1° low at 1.8 m): each end's depth measured (end_depth_offsets).
-        if (!o.stands && surface_depth_m && ext[0].top_seen && ext[0].bottom_seen) {
+        if (!o.stands && !bottom_cut && surface_depth_m && ext[0].top_seen && ext[0].bottom_seen) {
           if (const auto off = end_depth_offsets(o, ext[0], *surface_depth_m, height_sum / n_full, bgr1, bgr3, mask1))
             extent_sums(off->first, off->second, top_sum, centre_sum, height_sum, bottom_sum, n_top, n_full);
         }

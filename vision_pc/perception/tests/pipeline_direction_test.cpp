@@ -189,6 +189,9 @@ TEST(PipelineDirection, FloorHeightIsReadFromTheStereoSection) {
   EXPECT_EQ(shipped.occluder_depth_share, built_in.occluder_depth_share);
   EXPECT_DOUBLE_EQ(read("stereo: {occluder_depth_share: 0}\n").occluder_depth_share, 0.0);
   EXPECT_THROW(read("stereo: {occluder_depth_share: 0.95}\n"), pc::ConfigError);
+  EXPECT_EQ(shipped.cut_uncorrelated_bottom, built_in.cut_uncorrelated_bottom);
+  EXPECT_FALSE(read("stereo: {cut_uncorrelated_bottom: false}\n").cut_uncorrelated_bottom);
+  EXPECT_THROW(read("stereo: {cut_uncorrelated_bottom: 0.5}\n"), pc::ConfigError);
 }
 
 TEST(PipelineDirection, IlluminationEventRatioIsReadAndCheckedAndTheFileEqualsTheBuiltIn) {

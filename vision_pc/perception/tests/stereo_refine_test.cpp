@@ -553,3 +553,47 @@ TEST(TiltedExtent, AnExtentAboveTheFloorWithItsBottomNearerIsCentredOnItsEnds) {
   ASSERT_TRUE(b.refined);
   EXPECT_GT(back.elevation_error_rad(b), 0.4 * kDeg) << back.elevation_error_rad(b) / kDeg;
 }
+
+TEST(TiltedExtent, AnUncorrelatedBottomQuarterIsCutAsThePlaceTheObjectLeft) {
+  // An upright arm 1.8 m away, 0.45 m below F2, its region in both cameras fused with 12 rows (6°)
+  // below it that show the far wall (the place an arm raised off its rest pose just left, which the
+  // background still holds): the bottom quarter does not correlate near the arm's depth.
+  const Eigen::Vector3d centre(1.8 * std::cos(60 * kDeg), 1.8 * std::sin(60 * kDeg), pg::default_rig().h_m - 0.45);
+  TiltedStrip fused(centre, 0.0);
+  auto extend = [&](cv::Mat& mask, pp::Region& region) {
+    int bottom = -1;
+    for (int i = 0; i < mask.rows; ++i)
+      if (cv::countNonZero(mask.row(i)) > 0) bottom = i;
+    ASSERT_GT(bottom, 0);
+    for (int j = 0; j < mask.cols; ++j)
+      if (mask.at<std::uint8_t>(bottom, j))
+        for (int i = bottom + 1; i <= std::min(mask.rows - 1, bottom + 12); ++i) mask.at<std::uint8_t>(i, j) = 255;
+    const auto regions = pp::extract_regions(mask, cv::Mat(), cv::Mat::zeros(mask.size(), CV_8UC3), fused.spec, 10);
+    ASSERT_EQ(regions.size(), 1u);
+    region = regions[0];
+  };
+  extend(fused.mask1, fused.r1);
+  extend(fused.mask3, fused.r3);
+  const pp::StereoObject o = fused.report();
+  ASSERT_TRUE(o.refined);
+  EXPECT_LT(std::fabs(fused.elevation_error_rad(o)), 0.5 * kDeg) << fused.elevation_error_rad(o) / kDeg;
+
+  // Without the rule the extent reaches 6° lower: the centre ≈ 3° low.
+  auto off = occlusion_config();
+  off.cut_uncorrelated_bottom = false;
+  const pp::Pipeline p(fused.rig, off);
+  pp::StereoObject start;
+  start.r1 = fused.r1, start.r3 = fused.r3;
+  const Eigen::Vector3d dir = fused.spec.direction(fused.r1.col, fused.r1.row);
+  start.point_m = fused.rig.f1() + std::hypot(centre.x() - fused.rig.f1().x(), centre.y() - fused.rig.f1().y()) /
+                                       std::hypot(dir.x(), dir.y()) * dir;
+  std::vector<pp::StereoObject> objs{start};
+  p.refine(objs, fused.bgr1, fused.bgr3, fused.mask1, fused.mask3, Eigen::Matrix3d::Identity());
+  EXPECT_LT(fused.elevation_error_rad(objs[0]), -2.0 * kDeg) << fused.elevation_error_rad(objs[0]) / kDeg;
+
+  // The arm alone: its bottom quarter correlates, nothing is cut (the extent centre as before).
+  const TiltedStrip alone(centre, 0.0);
+  const pp::StereoObject a = alone.report();
+  ASSERT_TRUE(a.refined);
+  EXPECT_LT(std::fabs(alone.elevation_error_rad(a)), 0.3 * kDeg) << alone.elevation_error_rad(a) / kDeg;
+}

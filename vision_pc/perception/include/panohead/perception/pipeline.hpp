@@ -86,6 +86,12 @@ struct PipelineConfig {
   // remembered, and its centre is the middle of its top and the floor (or its top − half its
   // remembered height). Below an arm or a ball in the air the band is what is behind it. 0: off.
   double occluder_depth_share = 0.12;
+  // Extent above the floor (extent_centre, full-res step): when its 1-omni region's bottom quarter does
+  // not correlate (no ZNCC peak) while its top quarter does, that quarter is taken for the place the
+  // object just left, fused below it (an arm raised off the rest place the background holds, hil.eval
+  // case 3), not its surface: both regions' bottoms are put at their bottom quarter's top, and no
+  // occluder is looked for below. false: the whole extent is measured.
+  bool cut_uncorrelated_bottom = true;
   bool parallel = true;                 // both cameras on two threads
   // Which segmentation feeds matching: ours, or OpenCV MOG2 on the same panoramas (the baseline).
   enum class Segmenter { kEgoMotion, kMog2 } segmenter = Segmenter::kEgoMotion;
@@ -176,6 +182,11 @@ class Pipeline {
   std::optional<std::pair<double, double>> end_depth_offsets(const StereoObject& o, const ElevationExtent& e1,
                                                              double surface_depth_m, double height_m, const cv::Mat& bgr1,
                                                              const cv::Mat& bgr3, const cv::Mat& mask1) const;
+  // PipelineConfig::cut_uncorrelated_bottom: the bottom edges' elevations (1-omni, 3-omni) without
+  // the regions' bottom quarters, or nothing when the bottom quarter correlates.
+  std::optional<std::pair<double, double>> uncorrelated_bottom_cut(const StereoObject& o, const cv::Mat& bgr1,
+                                                                   const cv::Mat& bgr3, const cv::Mat& mask1,
+                                                                   const cv::Mat& mask3) const;
   PipelineConfig config_;
   geometry::Rig rig_;
   geometry::StereoRig stereo_;
