@@ -90,6 +90,13 @@ stereo:
                                      #   region's bottom quarter (1-omni) does not correlate while its top quarter does
                                      #   ends at that quarter's top in both cameras (the place an arm raised off its rest
                                      #   pose just left, fused below it), and no occluder is looked for below (false: off)
+  top_continuation_rows: 6           # [0, 40] extent_centre: an extent > 0.1 m above the floor has each region's top
+                                     #   continued upward by at most this many panorama rows over frame t's pixels that
+                                     #   look like its top rows rather than the pixels beside them (an arm's shoulder end
+                                     #   barely moves and is not flagged) (0: off)
+  centre_between_ends: true          # extent_centre: an extent above the floor whose ends correlate at depths differing
+                                     #   by > tan 15° of its height has its centre at the mean of its ends' depths, not the
+                                     #   whole region's (false: the region's)
 
 tracking:
   gate_deg: 15.0                     # [0.5, 45] deg around the predicted direction

@@ -132,6 +132,8 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
   c.hidden_bottom.top_tolerance_m = st.number("hidden_bottom_top_tolerance_m", 0.0, 1.0, c.hidden_bottom.top_tolerance_m);
   c.occluder_depth_share = st.number("occluder_depth_share", 0.0, 0.9, c.occluder_depth_share);
   c.cut_uncorrelated_bottom = st.boolean("cut_uncorrelated_bottom", c.cut_uncorrelated_bottom);
+  c.top_continuation_rows = static_cast<int>(st.integer("top_continuation_rows", 0, 40, c.top_continuation_rows));
+  c.centre_between_ends = st.boolean("centre_between_ends", c.centre_between_ends);
   // The floor's height is an installation parameter: base-frame z in m, or "none" (not known: no prior).
   if (st.has("floor_z_m")) {
     const std::string floor = st.text("floor_z_m");
@@ -396,7 +398,7 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
       // are taken in base-frame axes (about the rig origin), the centre is put back in rig axes.
       const Region* reg[2] = {&o.r1, &o.r3};
       const Eigen::Vector3d view[2] = {rig_.f1(), rig_.f3()};
-      const Eigen::Vector3d x_b = r_base_rig * o.point_m;
+      Eigen::Vector3d x_b = r_base_rig * o.point_m;
       ElevationExtent ext[2] = {region_elevation_extent(mask1, maps_[0].valid, o.r1, spec_),
                                 region_elevation_extent(mask3, maps_[1].valid, o.r3, spec_)};
       // Each edge's horizontal distance from the camera: the object's, plus (for a tilted object) the
@@ -447,6 +449,27 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
       }
       const bool occluded = above_floor && !bottom_cut && refine_it[static_cast<std::size_t>(&o - objects.data())] &&
                             bottom_hidden_by_occluder(o, bgr1, bgr3, mask1);
+      // Above the floor with its own bottom seen (an arm): a top seen is continued upward over the
+      // unflagged rows that look like the region, not like what is beside them (the shoulder end, which
+      // barely moves: case 3's arm tops 0.04–0.13 m low). Not for an occluded object (a person whose
+      // top is its head: on case 2's far person it grew 0.5–1° too high). Only in a pipeline that
+      // made the panoramas (process).
+      if (config_.top_continuation_rows > 0 && above_floor && !occluded) {
+        const cv::Mat* mask[2] = {&mask1, &mask3};
+        bool grown = false;
+        for (std::size_t c = 0; c < 2; ++c) {
+          if (!ext[c].top_seen || pano_[c].empty()) continue;
+          const int row = region_top_continued_row(*mask[c], pano_[c], *reg[c], spec_, config_.top_continuation_rows);
+          if (row < 0) continue;
+          const double top_rad = spec_.row_to_elevation(row - 0.5);
+          grown = grown || top_rad != ext[c].top_rad;
+          ext[c].top_rad = top_rad;
+        }
+        if (grown) {
+          extent_sums(0.0, 0.0, top_sum, centre_sum, height_sum, bottom_sum, n_top, n_full);
+          o.top_z_m = top_sum / n_top;
+        }
+      }
       if (n_full > 0 && !occluded) {
         o.stands = !floor_z || bottom_sum / n_full <= *floor_z + kFloorContactM;
         // What stands on the floor is upright (the premise of this step); an extent above it (an arm
@@ -454,8 +477,14 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
         // edge put at the object's depth is then off by the end's depth difference (the nearer hand
         // of a forward-swung arm ≈ 1° low at 1.8 m): each end's depth measured (end_depth_offsets).
         if (!o.stands && !bottom_cut && surface_depth_m && ext[0].top_seen && ext[0].bottom_seen) {
-          if (const auto off = end_depth_offsets(o, ext[0], *surface_depth_m, height_sum / n_full, bgr1, bgr3, mask1))
-            extent_sums(off->first, off->second, top_sum, centre_sum, height_sum, bottom_sum, n_top, n_full);
+          if (const auto off = end_depth_offsets(o, ext[0], *surface_depth_m, height_sum / n_full, bgr1, bgr3, mask1)) {
+            // A straight object's centre lies midway between its ends, in depth too; the whole region's
+            // correlation need not (case 3's forward-swung arm, frames 15/33: 7 % near).
+            const double shift_m = config_.centre_between_ends ? 0.5 * (off->first + off->second) : 0.0;
+            const double h = std::hypot(x_b.x(), x_b.y());
+            x_b.x() *= (h + shift_m) / h, x_b.y() *= (h + shift_m) / h;
+            extent_sums(off->first - shift_m, off->second - shift_m, top_sum, centre_sum, height_sum, bottom_sum, n_top, n_full);
+          }
         }
         o.height_m = height_sum / n_full;
         o.point_m = r_base_rig.transpose() * Eigen::Vector3d(x_b.x(), x_b.y(), centre_sum / n_full);

@@ -380,6 +380,45 @@ Region region_end_band(const cv::Mat& mask, const Region& r, const PanoramaSpec&
   return out;
 }
 
+int region_top_continued_row(const cv::Mat& mask, const cv::Mat& pano_bgr, const Region& r, const PanoramaSpec& spec,
+                             int max_rows) {
+  if (mask.type() != CV_8UC1 || mask.cols != spec.width_px || mask.rows != spec.height_px || pano_bgr.type() != CV_8UC3 ||
+      pano_bgr.size() != mask.size())
+    return -1;
+  const Component comp = region_component(mask, r, 0);
+  if (comp.mask.empty()) return -1;
+  const int row_min = component_rows(comp).first;
+  if (row_min < 0) return -1;
+  // The columns of the region's top row, and its colour there (its top two rows, frame t).
+  const int w = spec.width_px;
+  int j_lo = -1, j_hi = -1;
+  for (int j = 0; j < comp.mask.cols; ++j)
+    if (comp.mask.at<std::uint8_t>(row_min, j)) {
+      if (j_lo < 0) j_lo = j;
+      j_hi = j;
+    }
+  auto pixel = [&](int row, int j) { return cv::Vec3d(pano_bgr.at<cv::Vec3b>(row, ((comp.x0 + j) % w + w) % w)); };
+  cv::Vec3d top(0, 0, 0);
+  double n = 0.0;
+  for (int i = row_min; i <= std::min(comp.mask.rows - 1, row_min + 1); ++i)
+    for (int j = 0; j < comp.mask.cols; ++j)
+      if (comp.mask.at<std::uint8_t>(i, j)) top += pixel(comp.y0 + i, j), n += 1.0;
+  top /= n;
+  // Row by row upward: the row's pixels in those columns continue the object while their mean
+  // colour is nearer the region's than that of the pixels just beside them (2 columns each side),
+  // i.e. the object goes on above, unflagged, rather than the background.
+  int rows = 0;
+  for (int row = comp.y0 + row_min - 1; row >= 0 && rows < max_rows; --row, ++rows) {
+    cv::Vec3d in(0, 0, 0), side(0, 0, 0);
+    for (int j = j_lo; j <= j_hi; ++j) in += pixel(row, j);
+    in /= static_cast<double>(j_hi - j_lo + 1);
+    for (int k = 1; k <= 2; ++k) side += pixel(row, j_lo - k) + pixel(row, j_hi + k);
+    side /= 4.0;
+    if (!(cv::norm(in - top) < cv::norm(in - side))) break;
+  }
+  return comp.y0 + row_min - rows;
+}
+
 double region_median_width_rad(const cv::Mat& mask, const Region& r, const PanoramaSpec& spec) {
   if (mask.type() != CV_8UC1 || mask.cols != spec.width_px || mask.rows != spec.height_px) return 0.0;
   const Component comp = region_component(mask, r, 0);

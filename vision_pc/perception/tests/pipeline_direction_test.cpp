@@ -192,6 +192,12 @@ TEST(PipelineDirection, FloorHeightIsReadFromTheStereoSection) {
   EXPECT_EQ(shipped.cut_uncorrelated_bottom, built_in.cut_uncorrelated_bottom);
   EXPECT_FALSE(read("stereo: {cut_uncorrelated_bottom: false}\n").cut_uncorrelated_bottom);
   EXPECT_THROW(read("stereo: {cut_uncorrelated_bottom: 0.5}\n"), pc::ConfigError);
+  EXPECT_EQ(shipped.top_continuation_rows, built_in.top_continuation_rows);
+  EXPECT_EQ(read("stereo: {top_continuation_rows: 0}\n").top_continuation_rows, 0);
+  EXPECT_THROW(read("stereo: {top_continuation_rows: 41}\n"), pc::ConfigError);
+  EXPECT_THROW(read("stereo: {top_continuation_rows: 2.5}\n"), pc::ConfigError);
+  EXPECT_EQ(shipped.centre_between_ends, built_in.centre_between_ends);
+  EXPECT_FALSE(read("stereo: {centre_between_ends: false}\n").centre_between_ends);
 }
 
 TEST(PipelineDirection, IlluminationEventRatioIsReadAndCheckedAndTheFileEqualsTheBuiltIn) {

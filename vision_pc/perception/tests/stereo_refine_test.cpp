@@ -597,3 +597,56 @@ TEST(TiltedExtent, AnUncorrelatedBottomQuarterIsCutAsThePlaceTheObjectLeft) {
   ASSERT_TRUE(a.refined);
   EXPECT_LT(std::fabs(alone.elevation_error_rad(a)), 0.3 * kDeg) << alone.elevation_error_rad(a) / kDeg;
 }
+
+TEST(RegionTopContinuedRow, OverRowsThatLookLikeTheRegionNotWhatIsBesideThem) {
+  // A wall (grey-brown, ±6 DN texture) with a skin-coloured arm in columns 100..105 from row 20 down;
+  // the mask flags it from row 25 only (its top end did not move).
+  pp::PanoramaSpec spec;
+  cv::Mat pano(spec.height_px, spec.width_px, CV_8UC3);
+  cv::RNG rng(7);
+  for (int i = 0; i < pano.rows; ++i)
+    for (int j = 0; j < pano.cols; ++j) {
+      const bool arm = j >= 100 && j <= 105 && i >= 20;
+      const int n = rng.uniform(-6, 7);
+      pano.at<cv::Vec3b>(i, j) = arm ? cv::Vec3b(125 + n, 140 + n, 160 + n) : cv::Vec3b(80 + n, 95 + n, 100 + n);
+    }
+  cv::Mat mask = cv::Mat::zeros(spec.height_px, spec.width_px, CV_8UC1);
+  mask(cv::Rect(100, 25, 6, 30)).setTo(255);
+  auto region = [&] {
+    const auto regions = pp::extract_regions(mask, cv::Mat(), cv::Mat::zeros(mask.size(), CV_8UC3), spec, 5);
+    EXPECT_EQ(regions.size(), 1u);
+    return regions.empty() ? pp::Region{} : regions[0];
+  };
+  EXPECT_EQ(pp::region_top_continued_row(mask, pano, region(), spec, 8), 20) << "the arm's unflagged top rows";
+  EXPECT_EQ(pp::region_top_continued_row(mask, pano, region(), spec, 3), 22) << "at most max_rows";
+  EXPECT_EQ(pp::region_top_continued_row(mask, pano, region(), spec, 0), 25);
+  // Flagged from its true top: the wall above is not continued.
+  mask(cv::Rect(100, 20, 6, 5)).setTo(255);
+  EXPECT_EQ(pp::region_top_continued_row(mask, pano, region(), spec, 8), 20);
+  EXPECT_EQ(pp::region_top_continued_row(cv::Mat::zeros(5, 5, CV_8UC1), pano, region(), spec, 8), -1);
+  EXPECT_EQ(pp::region_top_continued_row(mask, cv::Mat(), region(), spec, 8), -1);
+}
+
+TEST(TiltedExtent, ATiltedExtentIsCentredBetweenItsEndsInDepthToo) {
+  // The arm swung 50° toward the rig (as above): the whole region's correlated depth is not midway
+  // between its ends' (here 0.020 m beyond the centre); midway between the ends' it is 0.013 m short.
+  const Eigen::Vector3d centre(1.8 * std::cos(60 * kDeg), 1.8 * std::sin(60 * kDeg), pg::default_rig().h_m - 0.45);
+  const TiltedStrip forward(centre, 50 * kDeg);
+  auto depth_error_m = [&](bool between) {
+    auto c = occlusion_config();
+    c.centre_between_ends = between;
+    const pp::Pipeline p(forward.rig, c);
+    pp::StereoObject o;
+    o.r1 = forward.r1, o.r3 = forward.r3;
+    const Eigen::Vector3d dir = forward.spec.direction(forward.r1.col, forward.r1.row);
+    o.point_m = forward.rig.f1() + 1.8 / std::hypot(dir.x(), dir.y()) * dir;
+    std::vector<pp::StereoObject> objs{o};
+    p.refine(objs, forward.bgr1, forward.bgr3, forward.mask1, forward.mask3, Eigen::Matrix3d::Identity());
+    EXPECT_TRUE(objs[0].refined);
+    const Eigen::Vector3d v = centre - forward.rig.f2();
+    return objs[0].depth_m - std::hypot(v.x(), v.y());
+  };
+  const double on = depth_error_m(true), off = depth_error_m(false);
+  EXPECT_LT(std::fabs(on), 0.016) << on;
+  EXPECT_GT(std::fabs(off), 0.018) << off;
+}

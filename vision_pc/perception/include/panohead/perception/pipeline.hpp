@@ -92,6 +92,15 @@ struct PipelineConfig {
   // case 3), not its surface: both regions' bottoms are put at their bottom quarter's top, and no
   // occluder is looked for below. false: the whole extent is measured.
   bool cut_uncorrelated_bottom = true;
+  // Extent above the floor (extent_centre): each region's top is continued upward by at most this many
+  // panorama rows over frame t's pixels that look like the region's top, not like what is beside them
+  // (region_top_continued_row): the end of an object that barely moves (an arm's shoulder end) is in
+  // the stored frames too and is not flagged. 0: off.
+  int top_continuation_rows = 6;
+  // Extent above the floor tilted in depth (its ends correlated at depths differing by more than
+  // tan 15° of its height): its centre is put at the mean of its ends' depths (the region's depth plus
+  // the mean of the two offsets), not at the whole region's correlated depth. false: the region's depth.
+  bool centre_between_ends = true;
   bool parallel = true;                 // both cameras on two threads
   // Which segmentation feeds matching: ours, or OpenCV MOG2 on the same panoramas (the baseline).
   enum class Segmenter { kEgoMotion, kMog2 } segmenter = Segmenter::kEgoMotion;

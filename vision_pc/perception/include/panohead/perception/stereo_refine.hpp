@@ -96,6 +96,14 @@ Region region_bottom_band(const cv::Mat& mask, const cv::Mat& valid, const Regio
 Region region_end_band(const cv::Mat& mask, const Region& r, const PanoramaSpec& spec, bool top, double share,
                        cv::Mat& band);
 
+// The region's (largest component inside r.bbox) top row, continued upward in frame t's panorama
+// (pano_bgr, CV_8UC3, spec-sized) by at most max_rows: while the mean colour of a row's pixels in the
+// top row's columns is nearer the region's top two rows' mean colour than the mean of the 2 pixels
+// beside them on each side. The part of an object that did not move (the shoulder end of a swinging
+// arm) differs from nothing stored and is not flagged. −1 when the region is empty.
+int region_top_continued_row(const cv::Mat& mask, const cv::Mat& pano_bgr, const Region& r, const PanoramaSpec& spec,
+                             int max_rows);
+
 // Median over the rows of the region (largest component inside r.bbox) of its angular width, rad of
 // azimuth: the width of a person's body without the swing of arms or legs. 0 when empty.
 double region_median_width_rad(const cv::Mat& mask, const Region& r, const PanoramaSpec& spec);
