@@ -340,9 +340,9 @@ std::optional<std::pair<double, double>> Pipeline::end_depth_offsets(const Stere
                                    end[1].depth_m - surface_depth_m + per_rad * (e1.bottom_rad - el[1])};
 }
 
-std::optional<std::pair<double, double>> Pipeline::uncorrelated_bottom_cut(const StereoObject& o, const cv::Mat& bgr1,
-                                                                          const cv::Mat& bgr3, const cv::Mat& mask1,
-                                                                          const cv::Mat& mask3) const {
+std::optional<Pipeline::BottomCut> Pipeline::uncorrelated_bottom_cut(const StereoObject& o, const cv::Mat& bgr1,
+                                                                    const cv::Mat& bgr3, const cv::Mat& mask1,
+                                                                    const cv::Mat& mask3) const {
   cv::Mat band;
   const Region top = region_end_band(mask1, o.r1, spec_, true, kEndBandShare, band);
   if (top.area_px <= 0 || !refiner_.refine(bgr1, bgr3, band, top, o.point_m).valid) return std::nullopt;
@@ -353,7 +353,7 @@ std::optional<std::pair<double, double>> Pipeline::uncorrelated_bottom_cut(const
   // 3-omni's region is cut by the same share of its rows (its own bottom quarter).
   const Region bottom3 = region_end_band(mask3, o.r3, spec_, false, kEndBandShare, band);
   if (bottom3.area_px <= 0) return std::nullopt;
-  return std::pair<double, double>{spec_.row_to_elevation(bottom.bbox.y - 0.5), spec_.row_to_elevation(bottom3.bbox.y - 0.5)};
+  return BottomCut{spec_.row_to_elevation(bottom.bbox.y - 0.5), spec_.row_to_elevation(bottom3.bbox.y - 0.5), bottom.bbox.y};
 }
 
 void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, const cv::Mat& bgr3,
@@ -438,15 +438,16 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
       // that end is not the object's surface but the place it just left, fused below it (hil.eval
       // case 3, an arm raised off its rest place: the background holds the arm there). Its bottom
       // is taken at that quarter's top in both cameras, and nothing below it is an occluder's top.
-      bool bottom_cut = false;
+      int cut_row1 = -1;  // 1-omni's first row cut off (−1: none)
       if (config_.cut_uncorrelated_bottom && above_floor && surface_depth_m && ext[0].top_seen && ext[0].bottom_seen &&
           ext[1].bottom_seen) {
         if (const auto cut = uncorrelated_bottom_cut(o, bgr1, bgr3, mask1, mask3)) {
-          ext[0].bottom_rad = cut->first, ext[1].bottom_rad = cut->second;
+          ext[0].bottom_rad = cut->bottom1_rad, ext[1].bottom_rad = cut->bottom3_rad;
           extent_sums(0.0, 0.0, top_sum, centre_sum, height_sum, bottom_sum, n_top, n_full);
-          bottom_cut = true;
+          cut_row1 = cut->first_row1;
         }
       }
+      const bool bottom_cut = cut_row1 >= 0;
       const bool occluded = above_floor && !bottom_cut && refine_it[static_cast<std::size_t>(&o - objects.data())] &&
                             bottom_hidden_by_occluder(o, bgr1, bgr3, mask1);
       // Above the floor with its own bottom seen (an arm): a top seen is continued upward over the
@@ -476,8 +477,14 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
         // swung toward the cameras, hil.eval case 3) can have its ends at different depths, and an
         // edge put at the object's depth is then off by the end's depth difference (the nearer hand
         // of a forward-swung arm ≈ 1° low at 1.8 m): each end's depth measured (end_depth_offsets).
-        if (!o.stands && !bottom_cut && surface_depth_m && ext[0].top_seen && ext[0].bottom_seen) {
-          if (const auto off = end_depth_offsets(o, ext[0], *surface_depth_m, height_sum / n_full, bgr1, bgr3, mask1)) {
+        if (!o.stands && surface_depth_m && ext[0].top_seen && ext[0].bottom_seen) {
+          // A cut-off bottom is not the object's end: the ends are correlated without it.
+          cv::Mat ends_mask1 = mask1;
+          if (bottom_cut) {
+            ends_mask1 = mask1.clone();
+            ends_mask1.rowRange(cut_row1, ends_mask1.rows).setTo(0);
+          }
+          if (const auto off = end_depth_offsets(o, ext[0], *surface_depth_m, height_sum / n_full, bgr1, bgr3, ends_mask1)) {
             // A straight object's centre lies midway between its ends, in depth too; the whole region's
             // correlation need not (case 3's forward-swung arm, frames 15/33: 7 % near).
             const double shift_m = config_.centre_between_ends ? 0.5 * (off->first + off->second) : 0.0;

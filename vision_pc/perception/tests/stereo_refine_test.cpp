@@ -591,6 +591,18 @@ TEST(TiltedExtent, AnUncorrelatedBottomQuarterIsCutAsThePlaceTheObjectLeft) {
   p.refine(objs, fused.bgr1, fused.bgr3, fused.mask1, fused.mask3, Eigen::Matrix3d::Identity());
   EXPECT_LT(fused.elevation_error_rad(objs[0]), -2.0 * kDeg) << fused.elevation_error_rad(objs[0]) / kDeg;
 
+  // Swung 50° toward the rig and fused so: its ends are correlated without the part cut off, and
+  // the centre is put between them (c3el), in depth too (−0.57°, −0.006 m; with the ends left
+  // uncorrelated after a cut: −1.28°, +0.021 m).
+  TiltedStrip swung(centre, 50 * kDeg);
+  extend(swung.mask1, swung.r1);
+  extend(swung.mask3, swung.r3);
+  const pp::StereoObject w = swung.report();
+  ASSERT_TRUE(w.refined);
+  const Eigen::Vector3d v = centre - swung.rig.f2();
+  EXPECT_LT(std::fabs(swung.elevation_error_rad(w)), 0.8 * kDeg) << swung.elevation_error_rad(w) / kDeg;
+  EXPECT_LT(std::fabs(w.depth_m - std::hypot(v.x(), v.y())), 0.012) << w.depth_m - std::hypot(v.x(), v.y());
+
   // The arm alone: its bottom quarter correlates, nothing is cut (the extent centre as before).
   const TiltedStrip alone(centre, 0.0);
   const pp::StereoObject a = alone.report();

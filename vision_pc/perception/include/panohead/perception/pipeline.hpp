@@ -192,10 +192,14 @@ class Pipeline {
                                                              double surface_depth_m, double height_m, const cv::Mat& bgr1,
                                                              const cv::Mat& bgr3, const cv::Mat& mask1) const;
   // PipelineConfig::cut_uncorrelated_bottom: the bottom edges' elevations (1-omni, 3-omni) without
-  // the regions' bottom quarters, or nothing when the bottom quarter correlates.
-  std::optional<std::pair<double, double>> uncorrelated_bottom_cut(const StereoObject& o, const cv::Mat& bgr1,
-                                                                   const cv::Mat& bgr3, const cv::Mat& mask1,
-                                                                   const cv::Mat& mask3) const;
+  // the regions' bottom quarters and 1-omni's first row cut off, or nothing when the bottom quarter
+  // correlates.
+  struct BottomCut {
+    double bottom1_rad, bottom3_rad;
+    int first_row1;
+  };
+  std::optional<BottomCut> uncorrelated_bottom_cut(const StereoObject& o, const cv::Mat& bgr1, const cv::Mat& bgr3,
+                                                   const cv::Mat& mask1, const cv::Mat& mask3) const;
   PipelineConfig config_;
   geometry::Rig rig_;
   geometry::StereoRig stereo_;
