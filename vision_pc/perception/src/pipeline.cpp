@@ -309,22 +309,28 @@ bool Pipeline::bottom_hidden_by_occluder(const StereoObject& o, const cv::Mat& b
   return r.valid && r.depth_m < (1.0 - config_.occluder_depth_share) * std::hypot(o.point_m.x() - f2.x(), o.point_m.y() - f2.y());
 }
 
-std::optional<std::pair<double, double>> Pipeline::end_depth_offsets(const StereoObject& o, const ElevationExtent& e1,
-                                                                   double surface_depth_m, double height_m, const cv::Mat& bgr1,
-                                                                   const cv::Mat& bgr3, const cv::Mat& mask1) const {
+Pipeline::EndBands Pipeline::correlate_end_bands(const StereoObject& o, const cv::Mat& bgr1, const cv::Mat& bgr3,
+                                                const cv::Mat& mask1) const {
   // The region's top and bottom quarters correlated like an ROI (the same refiner, started at the
-  // object's point); their depths, relative to the whole region's, extrapolated linearly in
-  // elevation from the bands' centroids to the edges.
-  RefinedDepth end[2];
-  double el[2] = {0.0, 0.0};
+  // object's point); the bottom only when the top correlates (no rule uses it otherwise).
+  EndBands e;
   for (int k = 0; k < 2; ++k) {
     cv::Mat band;
-    const Region b = region_end_band(mask1, o.r1, spec_, k == 0, kEndBandShare, band);
-    if (b.area_px <= 0) return std::nullopt;
-    end[k] = refiner_.refine(bgr1, bgr3, band, b, o.point_m);
-    if (!end[k].valid) return std::nullopt;
-    el[k] = b.elevation_rad;
+    e.band[k] = region_end_band(mask1, o.r1, spec_, k == 0, kEndBandShare, band);
+    if (e.band[k].area_px <= 0) break;
+    e.depth[k] = refiner_.refine(bgr1, bgr3, band, e.band[k], o.point_m);
+    if (!e.depth[k].valid) break;
   }
+  return e;
+}
+
+std::optional<std::pair<double, double>> Pipeline::end_depth_offsets(const EndBands& ends, const ElevationExtent& e1,
+                                                                   double surface_depth_m, double height_m) const {
+  // The ends' depths, relative to the whole region's, extrapolated linearly in elevation from the
+  // bands' centroids to the edges.
+  if (!ends.depth[0].valid || !ends.depth[1].valid) return std::nullopt;
+  const RefinedDepth* end = ends.depth;
+  const double el[2] = {ends.band[0].elevation_rad, ends.band[1].elevation_rad};
   // Only a bottom nearer than the top: a bottom farther than the rest can be hidden behind the body
   // the object hangs from, or be the background revealed where it just was and fused below it (case 3,
   // the arm swung back: its bottom quarter correlates 0.28 m behind the region), and then neither the
@@ -340,20 +346,15 @@ std::optional<std::pair<double, double>> Pipeline::end_depth_offsets(const Stere
                                    end[1].depth_m - surface_depth_m + per_rad * (e1.bottom_rad - el[1])};
 }
 
-std::optional<Pipeline::BottomCut> Pipeline::uncorrelated_bottom_cut(const StereoObject& o, const cv::Mat& bgr1,
-                                                                    const cv::Mat& bgr3, const cv::Mat& mask1,
+std::optional<Pipeline::BottomCut> Pipeline::uncorrelated_bottom_cut(const StereoObject& o, const EndBands& ends,
                                                                     const cv::Mat& mask3) const {
-  cv::Mat band;
-  const Region top = region_end_band(mask1, o.r1, spec_, true, kEndBandShare, band);
-  if (top.area_px <= 0 || !refiner_.refine(bgr1, bgr3, band, top, o.point_m).valid) return std::nullopt;
-  const Region bottom = region_end_band(mask1, o.r1, spec_, false, kEndBandShare, band);
-  if (bottom.area_px <= 0) return std::nullopt;
-  const RefinedDepth r = refiner_.refine(bgr1, bgr3, band, bottom, o.point_m);
-  if (r.valid) return std::nullopt;
+  if (!ends.depth[0].valid || ends.band[1].area_px <= 0 || ends.depth[1].valid) return std::nullopt;
   // 3-omni's region is cut by the same share of its rows (its own bottom quarter).
+  cv::Mat band;
   const Region bottom3 = region_end_band(mask3, o.r3, spec_, false, kEndBandShare, band);
   if (bottom3.area_px <= 0) return std::nullopt;
-  return BottomCut{spec_.row_to_elevation(bottom.bbox.y - 0.5), spec_.row_to_elevation(bottom3.bbox.y - 0.5), bottom.bbox.y};
+  return BottomCut{spec_.row_to_elevation(ends.band[1].bbox.y - 0.5), spec_.row_to_elevation(bottom3.bbox.y - 0.5),
+                   ends.band[1].bbox.y};
 }
 
 void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, const cv::Mat& bgr3,
@@ -439,9 +440,11 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
       // case 3, an arm raised off its rest place: the background holds the arm there). Its bottom
       // is taken at that quarter's top in both cameras, and nothing below it is an occluder's top.
       int cut_row1 = -1;  // 1-omni's first row cut off (−1: none)
+      std::optional<EndBands> ends;  // 1-omni's end quarters, correlated once for the cut and the ends' depths
       if (config_.cut_uncorrelated_bottom && above_floor && surface_depth_m && ext[0].top_seen && ext[0].bottom_seen &&
           ext[1].bottom_seen) {
-        if (const auto cut = uncorrelated_bottom_cut(o, bgr1, bgr3, mask1, mask3)) {
+        ends = correlate_end_bands(o, bgr1, bgr3, mask1);
+        if (const auto cut = uncorrelated_bottom_cut(o, *ends, mask3)) {
           ext[0].bottom_rad = cut->bottom1_rad, ext[1].bottom_rad = cut->bottom3_rad;
           extent_sums(0.0, 0.0, top_sum, centre_sum, height_sum, bottom_sum, n_top, n_full);
           cut_row1 = cut->first_row1;
@@ -478,13 +481,15 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
         // edge put at the object's depth is then off by the end's depth difference (the nearer hand
         // of a forward-swung arm ≈ 1° low at 1.8 m): each end's depth measured (end_depth_offsets).
         if (!o.stands && surface_depth_m && ext[0].top_seen && ext[0].bottom_seen) {
-          // A cut-off bottom is not the object's end: the ends are correlated without it.
-          cv::Mat ends_mask1 = mask1;
+          // A cut-off bottom is not the object's end: the ends are correlated again without it.
           if (bottom_cut) {
-            ends_mask1 = mask1.clone();
-            ends_mask1.rowRange(cut_row1, ends_mask1.rows).setTo(0);
+            cv::Mat cut_mask1 = mask1.clone();
+            cut_mask1.rowRange(cut_row1, cut_mask1.rows).setTo(0);
+            ends = correlate_end_bands(o, bgr1, bgr3, cut_mask1);
+          } else if (!ends) {
+            ends = correlate_end_bands(o, bgr1, bgr3, mask1);
           }
-          if (const auto off = end_depth_offsets(o, ext[0], *surface_depth_m, height_sum / n_full, bgr1, bgr3, ends_mask1)) {
+          if (const auto off = end_depth_offsets(*ends, ext[0], *surface_depth_m, height_sum / n_full)) {
             // A straight object's centre lies midway between its ends, in depth too; the whole region's
             // correlation need not (case 3's forward-swung arm, frames 15/33: 7 % near).
             const double shift_m = config_.centre_between_ends ? 0.5 * (off->first + off->second) : 0.0;

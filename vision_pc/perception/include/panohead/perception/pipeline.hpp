@@ -186,11 +186,17 @@ class Pipeline {
  private:
   // The band correlation of PipelineConfig::occluder_depth_share for object o (its point at its depth).
   bool bottom_hidden_by_occluder(const StereoObject& o, const cv::Mat& bgr1, const cv::Mat& bgr3, const cv::Mat& mask1) const;
+  // 1-omni's region's top and bottom quarters (region_end_band) and their correlated depths; the
+  // bottom is correlated only when the top is valid (else its depth stays invalid).
+  struct EndBands {
+    Region band[2];        // top, bottom
+    RefinedDepth depth[2];
+  };
+  EndBands correlate_end_bands(const StereoObject& o, const cv::Mat& bgr1, const cv::Mat& bgr3, const cv::Mat& mask1) const;
   // For an extent whose ends may lie at different depths: each edge's horizontal distance minus the
   // whole region's correlated one (top, bottom), or nothing when the object is not tilted in depth.
-  std::optional<std::pair<double, double>> end_depth_offsets(const StereoObject& o, const ElevationExtent& e1,
-                                                             double surface_depth_m, double height_m, const cv::Mat& bgr1,
-                                                             const cv::Mat& bgr3, const cv::Mat& mask1) const;
+  std::optional<std::pair<double, double>> end_depth_offsets(const EndBands& ends, const ElevationExtent& e1,
+                                                             double surface_depth_m, double height_m) const;
   // PipelineConfig::cut_uncorrelated_bottom: the bottom edges' elevations (1-omni, 3-omni) without
   // the regions' bottom quarters and 1-omni's first row cut off, or nothing when the bottom quarter
   // correlates.
@@ -198,8 +204,7 @@ class Pipeline {
     double bottom1_rad, bottom3_rad;
     int first_row1;
   };
-  std::optional<BottomCut> uncorrelated_bottom_cut(const StereoObject& o, const cv::Mat& bgr1, const cv::Mat& bgr3,
-                                                   const cv::Mat& mask1, const cv::Mat& mask3) const;
+  std::optional<BottomCut> uncorrelated_bottom_cut(const StereoObject& o, const EndBands& ends, const cv::Mat& mask3) const;
   PipelineConfig config_;
   geometry::Rig rig_;
   geometry::StereoRig stereo_;
