@@ -132,6 +132,9 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
   c.hidden_bottom.height_share = st.number("hidden_bottom_share", 0.0, 0.9, c.hidden_bottom.height_share);
   c.hidden_bottom.top_tolerance_m = st.number("hidden_bottom_top_tolerance_m", 0.0, 1.0, c.hidden_bottom.top_tolerance_m);
   c.occluder_depth_share = st.number("occluder_depth_share", 0.0, 0.9, c.occluder_depth_share);
+  c.cut_uncorrelated_bottom = st.boolean("cut_uncorrelated_bottom", c.cut_uncorrelated_bottom);
+  c.top_continuation_rows = static_cast<int>(st.integer("top_continuation_rows", 0, 40, c.top_continuation_rows));
+  c.centre_between_ends = st.boolean("centre_between_ends", c.centre_between_ends);
   // The floor's height is an installation parameter: base-frame z in m, or "none" (not known: no prior).
   if (st.has("floor_z_m")) {
     const std::string floor = st.text("floor_z_m");
@@ -307,22 +310,28 @@ bool Pipeline::bottom_hidden_by_occluder(const StereoObject& o, const cv::Mat& b
   return r.valid && r.depth_m < (1.0 - config_.occluder_depth_share) * std::hypot(o.point_m.x() - f2.x(), o.point_m.y() - f2.y());
 }
 
-std::optional<std::pair<double, double>> Pipeline::end_depth_offsets(const StereoObject& o, const ElevationExtent& e1,
-                                                                   double surface_depth_m, double height_m, const cv::Mat& bgr1,
-                                                                   const cv::Mat& bgr3, const cv::Mat& mask1) const {
+Pipeline::EndBands Pipeline::correlate_end_bands(const StereoObject& o, const cv::Mat& bgr1, const cv::Mat& bgr3,
+                                                const cv::Mat& mask1) const {
   // The region's top and bottom quarters correlated like an ROI (the same refiner, started at the
-  // object's point); their depths, relative to the whole region's, extrapolated linearly in
-  // elevation from the bands' centroids to the edges.
-  RefinedDepth end[2];
-  double el[2] = {0.0, 0.0};
+  // object's point); the bottom only when the top correlates (no rule uses it otherwise).
+  EndBands e;
   for (int k = 0; k < 2; ++k) {
     cv::Mat band;
-    const Region b = region_end_band(mask1, o.r1, spec_, k == 0, kEndBandShare, band);
-    if (b.area_px <= 0) return std::nullopt;
-    end[k] = refiner_.refine(bgr1, bgr3, band, b, o.point_m);
-    if (!end[k].valid) return std::nullopt;
-    el[k] = b.elevation_rad;
+    e.band[k] = region_end_band(mask1, o.r1, spec_, k == 0, kEndBandShare, band);
+    if (e.band[k].area_px <= 0) break;
+    e.depth[k] = refiner_.refine(bgr1, bgr3, band, e.band[k], o.point_m);
+    if (!e.depth[k].valid) break;
   }
+  return e;
+}
+
+std::optional<std::pair<double, double>> Pipeline::end_depth_offsets(const EndBands& ends, const ElevationExtent& e1,
+                                                                   double surface_depth_m, double height_m) const {
+  // The ends' depths, relative to the whole region's, extrapolated linearly in elevation from the
+  // bands' centroids to the edges.
+  if (!ends.depth[0].valid || !ends.depth[1].valid) return std::nullopt;
+  const RefinedDepth* end = ends.depth;
+  const double el[2] = {ends.band[0].elevation_rad, ends.band[1].elevation_rad};
   // Only a bottom nearer than the top: a bottom farther than the rest can be hidden behind the body
   // the object hangs from, or be the background revealed where it just was and fused below it (case 3,
   // the arm swung back: its bottom quarter correlates 0.28 m behind the region), and then neither the
@@ -336,6 +345,17 @@ std::optional<std::pair<double, double>> Pipeline::end_depth_offsets(const Stere
   const double per_rad = diff_m / (el[0] - el[1]);
   return std::pair<double, double>{end[0].depth_m - surface_depth_m + per_rad * (e1.top_rad - el[0]),
                                    end[1].depth_m - surface_depth_m + per_rad * (e1.bottom_rad - el[1])};
+}
+
+std::optional<Pipeline::BottomCut> Pipeline::uncorrelated_bottom_cut(const StereoObject& o, const EndBands& ends,
+                                                                    const cv::Mat& mask3) const {
+  if (!ends.depth[0].valid || ends.band[1].area_px <= 0 || ends.depth[1].valid) return std::nullopt;
+  // 3-omni's region is cut by the same share of its rows (its own bottom quarter).
+  cv::Mat band;
+  const Region bottom3 = region_end_band(mask3, o.r3, spec_, false, kEndBandShare, band);
+  if (bottom3.area_px <= 0) return std::nullopt;
+  return BottomCut{spec_.row_to_elevation(ends.band[1].bbox.y - 0.5), spec_.row_to_elevation(bottom3.bbox.y - 0.5),
+                   ends.band[1].bbox.y};
 }
 
 void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, const cv::Mat& bgr3,
@@ -380,9 +400,9 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
       // are taken in base-frame axes (about the rig origin), the centre is put back in rig axes.
       const Region* reg[2] = {&o.r1, &o.r3};
       const Eigen::Vector3d view[2] = {rig_.f1(), rig_.f3()};
-      const Eigen::Vector3d x_b = r_base_rig * o.point_m;
-      const ElevationExtent ext[2] = {region_elevation_extent(mask1, maps_[0].valid, o.r1, spec_),
-                                      region_elevation_extent(mask3, maps_[1].valid, o.r3, spec_)};
+      Eigen::Vector3d x_b = r_base_rig * o.point_m;
+      ElevationExtent ext[2] = {region_elevation_extent(mask1, maps_[0].valid, o.r1, spec_),
+                                region_elevation_extent(mask3, maps_[1].valid, o.r3, spec_)};
       // Each edge's horizontal distance from the camera: the object's, plus (for a tilted object) the
       // difference between that end's depth and the whole region's (end_depth_offsets, below).
       auto extent_sums = [&](double top_offset_m, double bottom_offset_m, double& top_sum, double& centre_sum,
@@ -415,9 +435,46 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
       // A bottom edge at the floor is where the object stands (its own: the floor just in front of a
       // far person's feet correlates nearer than the person too); only one above it can be an
       // occluder's top (and only there would the floor prior change the centre).
-      const bool occluded = n_full > 0 && floor_z && bottom_sum / n_full > *floor_z + kFloorContactM &&
-                            refine_it[static_cast<std::size_t>(&o - objects.data())] &&
+      const bool above_floor = n_full > 0 && floor_z && bottom_sum / n_full > *floor_z + kFloorContactM;
+      // An extent above the floor whose bottom quarter does not correlate while its top quarter does:
+      // that end is not the object's surface but the place it just left, fused below it (hil.eval
+      // case 3, an arm raised off its rest place: the background holds the arm there). Its bottom
+      // is taken at that quarter's top in both cameras, and nothing below it is an occluder's top.
+      int cut_row1 = -1;  // 1-omni's first row cut off (−1: none)
+      std::optional<EndBands> ends;  // 1-omni's end quarters, correlated once for the cut and the ends' depths
+      if (config_.cut_uncorrelated_bottom && above_floor && surface_depth_m && ext[0].top_seen && ext[0].bottom_seen &&
+          ext[1].bottom_seen) {
+        ends = correlate_end_bands(o, bgr1, bgr3, mask1);
+        if (const auto cut = uncorrelated_bottom_cut(o, *ends, mask3)) {
+          ext[0].bottom_rad = cut->bottom1_rad, ext[1].bottom_rad = cut->bottom3_rad;
+          extent_sums(0.0, 0.0, top_sum, centre_sum, height_sum, bottom_sum, n_top, n_full);
+          cut_row1 = cut->first_row1;
+        }
+      }
+      const bool bottom_cut = cut_row1 >= 0;
+      const bool occluded = above_floor && !bottom_cut && refine_it[static_cast<std::size_t>(&o - objects.data())] &&
                             bottom_hidden_by_occluder(o, bgr1, bgr3, mask1);
+      // Above the floor with its own bottom seen (an arm): a top seen is continued upward over the
+      // unflagged rows that look like the region, not like what is beside them (the shoulder end, which
+      // barely moves: case 3's arm tops 0.04–0.13 m low). Not for an occluded object (a person whose
+      // top is its head: on case 2's far person it grew 0.5–1° too high). Only in a pipeline that
+      // made the panoramas (process).
+      if (config_.top_continuation_rows > 0 && above_floor && !occluded) {
+        const cv::Mat* mask[2] = {&mask1, &mask3};
+        bool grown = false;
+        for (std::size_t c = 0; c < 2; ++c) {
+          if (!ext[c].top_seen || pano_[c].empty()) continue;
+          const int row = region_top_continued_row(*mask[c], pano_[c], *reg[c], spec_, config_.top_continuation_rows);
+          if (row < 0) continue;
+          const double top_rad = spec_.row_to_elevation(row - 0.5);
+          grown = grown || top_rad != ext[c].top_rad;
+          ext[c].top_rad = top_rad;
+        }
+        if (grown) {
+          extent_sums(0.0, 0.0, top_sum, centre_sum, height_sum, bottom_sum, n_top, n_full);
+          o.top_z_m = top_sum / n_top;
+        }
+      }
       if (n_full > 0 && !occluded) {
         o.stands = !floor_z || bottom_sum / n_full <= *floor_z + kFloorContactM;
         // What stands on the floor is upright (the premise of this step); an extent above it (an arm
@@ -425,8 +482,22 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
         // edge put at the object's depth is then off by the end's depth difference (the nearer hand
         // of a forward-swung arm ≈ 1° low at 1.8 m): each end's depth measured (end_depth_offsets).
         if (!o.stands && surface_depth_m && ext[0].top_seen && ext[0].bottom_seen) {
-          if (const auto off = end_depth_offsets(o, ext[0], *surface_depth_m, height_sum / n_full, bgr1, bgr3, mask1))
-            extent_sums(off->first, off->second, top_sum, centre_sum, height_sum, bottom_sum, n_top, n_full);
+          // A cut-off bottom is not the object's end: the ends are correlated again without it.
+          if (bottom_cut) {
+            cv::Mat cut_mask1 = mask1.clone();
+            cut_mask1.rowRange(cut_row1, cut_mask1.rows).setTo(0);
+            ends = correlate_end_bands(o, bgr1, bgr3, cut_mask1);
+          } else if (!ends) {
+            ends = correlate_end_bands(o, bgr1, bgr3, mask1);
+          }
+          if (const auto off = end_depth_offsets(*ends, ext[0], *surface_depth_m, height_sum / n_full)) {
+            // A straight object's centre lies midway between its ends, in depth too; the whole region's
+            // correlation need not (case 3's forward-swung arm, frames 15/33: 7 % near).
+            const double shift_m = config_.centre_between_ends ? 0.5 * (off->first + off->second) : 0.0;
+            const double h = std::hypot(x_b.x(), x_b.y());
+            x_b.x() *= (h + shift_m) / h, x_b.y() *= (h + shift_m) / h;
+            extent_sums(off->first - shift_m, off->second - shift_m, top_sum, centre_sum, height_sum, bottom_sum, n_top, n_full);
+          }
         }
         o.height_m = height_sum / n_full;
         o.point_m = r_base_rig.transpose() * Eigen::Vector3d(x_b.x(), x_b.y(), centre_sum / n_full);

@@ -553,3 +553,112 @@ TEST(TiltedExtent, AnExtentAboveTheFloorWithItsBottomNearerIsCentredOnItsEnds) {
   ASSERT_TRUE(b.refined);
   EXPECT_GT(back.elevation_error_rad(b), 0.4 * kDeg) << back.elevation_error_rad(b) / kDeg;
 }
+
+TEST(TiltedExtent, AnUncorrelatedBottomQuarterIsCutAsThePlaceTheObjectLeft) {
+  // An upright arm 1.8 m away, 0.45 m below F2, its region in both cameras fused with 12 rows (6°)
+  // below it that show the far wall (the place an arm raised off its rest pose just left, which the
+  // background still holds): the bottom quarter does not correlate near the arm's depth.
+  const Eigen::Vector3d centre(1.8 * std::cos(60 * kDeg), 1.8 * std::sin(60 * kDeg), pg::default_rig().h_m - 0.45);
+  TiltedStrip fused(centre, 0.0);
+  auto extend = [&](cv::Mat& mask, pp::Region& region) {
+    int bottom = -1;
+    for (int i = 0; i < mask.rows; ++i)
+      if (cv::countNonZero(mask.row(i)) > 0) bottom = i;
+    ASSERT_GT(bottom, 0);
+    for (int j = 0; j < mask.cols; ++j)
+      if (mask.at<std::uint8_t>(bottom, j))
+        for (int i = bottom + 1; i <= std::min(mask.rows - 1, bottom + 12); ++i) mask.at<std::uint8_t>(i, j) = 255;
+    const auto regions = pp::extract_regions(mask, cv::Mat(), cv::Mat::zeros(mask.size(), CV_8UC3), fused.spec, 10);
+    ASSERT_EQ(regions.size(), 1u);
+    region = regions[0];
+  };
+  extend(fused.mask1, fused.r1);
+  extend(fused.mask3, fused.r3);
+  const pp::StereoObject o = fused.report();
+  ASSERT_TRUE(o.refined);
+  EXPECT_LT(std::fabs(fused.elevation_error_rad(o)), 0.5 * kDeg) << fused.elevation_error_rad(o) / kDeg;
+
+  // Without the rule the extent reaches 6° lower: the centre ≈ 3° low.
+  auto off = occlusion_config();
+  off.cut_uncorrelated_bottom = false;
+  const pp::Pipeline p(fused.rig, off);
+  pp::StereoObject start;
+  start.r1 = fused.r1, start.r3 = fused.r3;
+  const Eigen::Vector3d dir = fused.spec.direction(fused.r1.col, fused.r1.row);
+  start.point_m = fused.rig.f1() + std::hypot(centre.x() - fused.rig.f1().x(), centre.y() - fused.rig.f1().y()) /
+                                       std::hypot(dir.x(), dir.y()) * dir;
+  std::vector<pp::StereoObject> objs{start};
+  p.refine(objs, fused.bgr1, fused.bgr3, fused.mask1, fused.mask3, Eigen::Matrix3d::Identity());
+  EXPECT_LT(fused.elevation_error_rad(objs[0]), -2.0 * kDeg) << fused.elevation_error_rad(objs[0]) / kDeg;
+
+  // Swung 50° toward the rig and fused so: its ends are correlated without the part cut off, and
+  // the centre is put between them (c3el), in depth too (−0.57°, −0.006 m; with the ends left
+  // uncorrelated after a cut: −1.28°, +0.021 m).
+  TiltedStrip swung(centre, 50 * kDeg);
+  extend(swung.mask1, swung.r1);
+  extend(swung.mask3, swung.r3);
+  const pp::StereoObject w = swung.report();
+  ASSERT_TRUE(w.refined);
+  const Eigen::Vector3d v = centre - swung.rig.f2();
+  EXPECT_LT(std::fabs(swung.elevation_error_rad(w)), 0.8 * kDeg) << swung.elevation_error_rad(w) / kDeg;
+  EXPECT_LT(std::fabs(w.depth_m - std::hypot(v.x(), v.y())), 0.012) << w.depth_m - std::hypot(v.x(), v.y());
+
+  // The arm alone: its bottom quarter correlates, nothing is cut (the extent centre as before).
+  const TiltedStrip alone(centre, 0.0);
+  const pp::StereoObject a = alone.report();
+  ASSERT_TRUE(a.refined);
+  EXPECT_LT(std::fabs(alone.elevation_error_rad(a)), 0.3 * kDeg) << alone.elevation_error_rad(a) / kDeg;
+}
+
+TEST(RegionTopContinuedRow, OverRowsThatLookLikeTheRegionNotWhatIsBesideThem) {
+  // A wall (grey-brown, ±6 DN texture) with a skin-coloured arm in columns 100..105 from row 20 down;
+  // the mask flags it from row 25 only (its top end did not move).
+  pp::PanoramaSpec spec;
+  cv::Mat pano(spec.height_px, spec.width_px, CV_8UC3);
+  cv::RNG rng(7);
+  for (int i = 0; i < pano.rows; ++i)
+    for (int j = 0; j < pano.cols; ++j) {
+      const bool arm = j >= 100 && j <= 105 && i >= 20;
+      const int n = rng.uniform(-6, 7);
+      pano.at<cv::Vec3b>(i, j) = arm ? cv::Vec3b(125 + n, 140 + n, 160 + n) : cv::Vec3b(80 + n, 95 + n, 100 + n);
+    }
+  cv::Mat mask = cv::Mat::zeros(spec.height_px, spec.width_px, CV_8UC1);
+  mask(cv::Rect(100, 25, 6, 30)).setTo(255);
+  auto region = [&] {
+    const auto regions = pp::extract_regions(mask, cv::Mat(), cv::Mat::zeros(mask.size(), CV_8UC3), spec, 5);
+    EXPECT_EQ(regions.size(), 1u);
+    return regions.empty() ? pp::Region{} : regions[0];
+  };
+  EXPECT_EQ(pp::region_top_continued_row(mask, pano, region(), spec, 8), 20) << "the arm's unflagged top rows";
+  EXPECT_EQ(pp::region_top_continued_row(mask, pano, region(), spec, 3), 22) << "at most max_rows";
+  EXPECT_EQ(pp::region_top_continued_row(mask, pano, region(), spec, 0), 25);
+  // Flagged from its true top: the wall above is not continued.
+  mask(cv::Rect(100, 20, 6, 5)).setTo(255);
+  EXPECT_EQ(pp::region_top_continued_row(mask, pano, region(), spec, 8), 20);
+  EXPECT_EQ(pp::region_top_continued_row(cv::Mat::zeros(5, 5, CV_8UC1), pano, region(), spec, 8), -1);
+  EXPECT_EQ(pp::region_top_continued_row(mask, cv::Mat(), region(), spec, 8), -1);
+}
+
+TEST(TiltedExtent, ATiltedExtentIsCentredBetweenItsEndsInDepthToo) {
+  // The arm swung 50° toward the rig (as above): the whole region's correlated depth is not midway
+  // between its ends' (here 0.020 m beyond the centre); midway between the ends' it is 0.013 m short.
+  const Eigen::Vector3d centre(1.8 * std::cos(60 * kDeg), 1.8 * std::sin(60 * kDeg), pg::default_rig().h_m - 0.45);
+  const TiltedStrip forward(centre, 50 * kDeg);
+  auto depth_error_m = [&](bool between) {
+    auto c = occlusion_config();
+    c.centre_between_ends = between;
+    const pp::Pipeline p(forward.rig, c);
+    pp::StereoObject o;
+    o.r1 = forward.r1, o.r3 = forward.r3;
+    const Eigen::Vector3d dir = forward.spec.direction(forward.r1.col, forward.r1.row);
+    o.point_m = forward.rig.f1() + 1.8 / std::hypot(dir.x(), dir.y()) * dir;
+    std::vector<pp::StereoObject> objs{o};
+    p.refine(objs, forward.bgr1, forward.bgr3, forward.mask1, forward.mask3, Eigen::Matrix3d::Identity());
+    EXPECT_TRUE(objs[0].refined);
+    const Eigen::Vector3d v = centre - forward.rig.f2();
+    return objs[0].depth_m - std::hypot(v.x(), v.y());
+  };
+  const double on = depth_error_m(true), off = depth_error_m(false);
+  EXPECT_LT(std::fabs(on), 0.016) << on;
+  EXPECT_GT(std::fabs(off), 0.018) << off;
+}

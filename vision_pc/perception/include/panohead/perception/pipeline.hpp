@@ -86,6 +86,21 @@ struct PipelineConfig {
   // remembered, and its centre is the middle of its top and the floor (or its top − half its
   // remembered height). Below an arm or a ball in the air the band is what is behind it. 0: off.
   double occluder_depth_share = 0.12;
+  // Extent above the floor (extent_centre, full-res step): when its 1-omni region's bottom quarter does
+  // not correlate (no ZNCC peak) while its top quarter does, that quarter is taken for the place the
+  // object just left, fused below it (an arm raised off the rest place the background holds, hil.eval
+  // case 3), not its surface: both regions' bottoms are put at their bottom quarter's top, and no
+  // occluder is looked for below. false: the whole extent is measured.
+  bool cut_uncorrelated_bottom = true;
+  // Extent above the floor (extent_centre): each region's top is continued upward by at most this many
+  // panorama rows over frame t's pixels that look like the region's top, not like what is beside them
+  // (region_top_continued_row): the end of an object that barely moves (an arm's shoulder end) is in
+  // the stored frames too and is not flagged. 0: off.
+  int top_continuation_rows = 6;
+  // Extent above the floor tilted in depth (its ends correlated at depths differing by more than
+  // tan 15° of its height): its centre is put at the mean of its ends' depths (the region's depth plus
+  // the mean of the two offsets), not at the whole region's correlated depth. false: the region's depth.
+  bool centre_between_ends = true;
   bool parallel = true;                 // both cameras on two threads
   // Which segmentation feeds matching: ours, or OpenCV MOG2 on the same panoramas (the baseline).
   enum class Segmenter { kEgoMotion, kMog2 } segmenter = Segmenter::kEgoMotion;
@@ -171,11 +186,25 @@ class Pipeline {
  private:
   // The band correlation of PipelineConfig::occluder_depth_share for object o (its point at its depth).
   bool bottom_hidden_by_occluder(const StereoObject& o, const cv::Mat& bgr1, const cv::Mat& bgr3, const cv::Mat& mask1) const;
+  // 1-omni's region's top and bottom quarters (region_end_band) and their correlated depths; the
+  // bottom is correlated only when the top is valid (else its depth stays invalid).
+  struct EndBands {
+    Region band[2];        // top, bottom
+    RefinedDepth depth[2];
+  };
+  EndBands correlate_end_bands(const StereoObject& o, const cv::Mat& bgr1, const cv::Mat& bgr3, const cv::Mat& mask1) const;
   // For an extent whose ends may lie at different depths: each edge's horizontal distance minus the
   // whole region's correlated one (top, bottom), or nothing when the object is not tilted in depth.
-  std::optional<std::pair<double, double>> end_depth_offsets(const StereoObject& o, const ElevationExtent& e1,
-                                                             double surface_depth_m, double height_m, const cv::Mat& bgr1,
-                                                             const cv::Mat& bgr3, const cv::Mat& mask1) const;
+  std::optional<std::pair<double, double>> end_depth_offsets(const EndBands& ends, const ElevationExtent& e1,
+                                                             double surface_depth_m, double height_m) const;
+  // PipelineConfig::cut_uncorrelated_bottom: the bottom edges' elevations (1-omni, 3-omni) without
+  // the regions' bottom quarters and 1-omni's first row cut off, or nothing when the bottom quarter
+  // correlates.
+  struct BottomCut {
+    double bottom1_rad, bottom3_rad;
+    int first_row1;
+  };
+  std::optional<BottomCut> uncorrelated_bottom_cut(const StereoObject& o, const EndBands& ends, const cv::Mat& mask3) const;
   PipelineConfig config_;
   geometry::Rig rig_;
   geometry::StereoRig stereo_;
