@@ -54,6 +54,13 @@ segmentation:                        # perception.md: ego-motion prediction + ro
                                      #   stored samples are exact, so δ = 0, no parallax test, and light must keep the texture in
                                      #   place, where the background is the median of still samples (the held value and the median
                                      #   of all samples keep the tolerance); case 3 F1 0.356 -> 0.549, docs/perception.md (c3on)
+  ghost_new_edge_ratio: 2.0          # [0 or 1, 20] (0: off) a ghost region changed since t-1 holds a mover where frame t has edges
+                                     #   (per axis) above this x both the background's and t-1's (3x3 max) inside it, more than 2 sigma:
+                                     #   the region's part near them returns to the mask; a horizontal edge that runs on past both of the
+                                     #   region's sides in the row is the revealed place's texture (case 3 0.549 -> 0.655, c3inner)
+  ghost_new_edge_px: 5               # [1, 100000] px; at least this many new-edge pixels in the region
+  ghost_new_edge_extent_px: 10       # [1, 1000] px; spread over at least this (their bounding box's longer side)
+  ghost_new_edge_reach_px: 2         # [0, 20] px; the part kept: the region's pixels this close to a new edge (≥ min_area_px of them)
 
 matching:                            # 1-omni ↔ 3-omni region matching
   max_gap_deg: 2.0                   # [0.1, 10] deg; centroid rays must pass within this (epipolar constraint)

@@ -79,6 +79,12 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
   s.bootstrap = seg.boolean("bootstrap", s.bootstrap);
   s.relabel_by_differencing = seg.boolean("relabel_by_differencing", s.relabel_by_differencing);
   s.exact_when_still = seg.boolean("exact_when_still", s.exact_when_still);
+  s.ghost_new_edge_ratio = seg.number("ghost_new_edge_ratio", 0.0, 20.0, s.ghost_new_edge_ratio);
+  if (s.ghost_new_edge_ratio > 0 && s.ghost_new_edge_ratio < 1.0)
+    seg.fail("ghost_new_edge_ratio", "must be 0 (off) or at least 1 (an edge as strong as before is not new)");
+  s.ghost_new_edge_px = static_cast<int>(seg.integer("ghost_new_edge_px", 1, 100000, s.ghost_new_edge_px));
+  s.ghost_new_edge_extent_px = static_cast<int>(seg.integer("ghost_new_edge_extent_px", 1, 1000, s.ghost_new_edge_extent_px));
+  s.ghost_new_edge_reach_px = static_cast<int>(seg.integer("ghost_new_edge_reach_px", 0, 20, s.ghost_new_edge_reach_px));
 
   const auto m = root.section("matching");
   c.match.max_gap_rad = m.number("max_gap_deg", 0.1, 10.0, c.match.max_gap_rad / kDeg) * kDeg;

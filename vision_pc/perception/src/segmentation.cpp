@@ -653,6 +653,13 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
       else cv::bitwise_or(fused_ghosts, parts, fused_ghosts);
     }
   }
+  // A changed ghost whose inside holds edges that neither the background nor t−1 has there is a
+  // mover over its own stored copy (case 3's arm swinging back: its sides lie on the copy's, but its
+  // end and shading edges at t are new); the place an object left shows what was behind it (a
+  // texture there is new too: its horizontal stripes are excused, not every texture; c3inner).
+  if (config_.ghost_new_edge_ratio > 0 && config_.ghost_edge_ratio > 0 && config_.static_change_share > 0 &&
+      !bootstrap && !ghosts.empty() && !stack_.empty() && cv::countNonZero(ghosts) > 0)
+    keep_ghosts_with_new_edges(changed, cur_edge, bg_edge, noise_sigma, ghosts, mask_);
   if (!ghosts.empty()) cv::dilate(ghosts, ghosts, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
   // Static regions leave the output but stay out of the background (they are stored as moving):
   // a mover that only paused (an oscillation's turning point) must not be learnt, and one that
@@ -951,6 +958,107 @@ cv::Mat MotionSegmenter::rescue_movers_from_ghosts(const cv::Mat& changed, const
     }
   }
   return parts;
+}
+
+void MotionSegmenter::keep_ghosts_with_new_edges(const cv::Mat& changed, const EdgeImages& cur_edge,
+                                                 const EdgeImages& bg_edge, double sigma, cv::Mat& ghosts,
+                                                 cv::Mat& mask) const {
+  // A new edge: frame t's, per axis, above ghost_new_edge_ratio × the background's and t−1's (their
+  // 3×3 maximum excuses a one-pixel shift of an edge both had) and above 2σ (noise on a flat wall).
+  // Per axis: an arm's end at t is a horizontal edge where its copy has only vertical sides, which
+  // the gradient's magnitude (the sides') would hide.
+  cv::Mat moved = ghosts.clone();  // the ghost regions that changed since t−1
+  remove_static_regions(changed, moved);
+  if (cv::countNonZero(moved) == 0) return;
+  const EdgeImages prev_edge = edge_images(stack_.front().gray);
+  cv::Mat labels;
+  const int n = cv::connectedComponents(moved, labels, 8, CV_32S);
+  cv::Mat fresh = cv::Mat::zeros(mask.size(), CV_8UC1);
+  const auto floor_mag = static_cast<float>(2.0 * sigma);
+  const auto ratio = static_cast<float>(config_.ghost_new_edge_ratio);
+  const int w = mask.cols, h = mask.rows;
+  bool any = false;
+  std::vector<int> first(static_cast<std::size_t>(n)), last(first.size());
+  for (int i = 0; i < h; ++i) {
+    const int* l = labels.ptr<int>(i);
+    const float* cx = cur_edge.dx.ptr<float>(i);
+    const float* cy = cur_edge.dy.ptr<float>(i);
+    auto* f = fresh.ptr<std::uint8_t>(i);
+    std::fill(first.begin(), first.end(), w);
+    std::fill(last.begin(), last.end(), -1);
+    for (int j = 0; j < w; ++j) {
+      if (!l[j]) continue;
+      const auto k = static_cast<std::size_t>(l[j]);
+      first[k] = std::min(first[k], j);
+      last[k] = std::max(last[k], j);
+    }
+    for (int j = 0; j < w; ++j) {
+      if (!l[j]) continue;
+      const float gx = std::fabs(cx[j]), gy = std::fabs(cy[j]);
+      if (gx <= floor_mag && gy <= floor_mag) continue;
+      float old_x = 0.f, old_y = 0.f;
+      for (int di = -1; di <= 1; ++di) {
+        const int r = std::clamp(i + di, 0, h - 1);
+        for (int dj = -1; dj <= 1; ++dj) {
+          const int cc = (j + dj + w) % w;
+          old_x = std::max({old_x, std::fabs(bg_edge.dx.at<float>(r, cc)), std::fabs(prev_edge.dx.at<float>(r, cc))});
+          old_y = std::max({old_y, std::fabs(bg_edge.dy.at<float>(r, cc)), std::fabs(prev_edge.dy.at<float>(r, cc))});
+        }
+      }
+      // A horizontal edge that runs on in frame t past the region's span in the row (2 px past the
+      // blur, at least half as strong on both sides) is what was behind the region, revealed: a
+      // striped shirt an arm hung over. (A vertical one is not excused: a mover's side runs on
+      // along its own unflagged part.)
+      const auto k = static_cast<std::size_t>(l[j]);
+      const float on_l = std::fabs(cy[(first[k] - 2 + w) % w]), on_r = std::fabs(cy[(last[k] + 2) % w]);
+      const bool new_y = gy > floor_mag && gy > ratio * old_y && 2.f * std::min(on_l, on_r) < gy;
+      if ((gx > floor_mag && gx > ratio * old_x) || new_y) {
+        f[j] = 255;
+        any = true;
+      }
+    }
+  }
+  if (!any) return;
+  // The mover is the part of the region around its new edges: the rest is the copy's revealed place
+  // (kept whole, case 3's arm was reported 3.5–4.5° low, its copy's lower end included).
+  std::vector<int> fresh_px(static_cast<std::size_t>(n), 0), part_px(fresh_px.size(), 0);
+  std::vector<cv::Rect> fresh_box(fresh_px.size());  // (labels do not wrap at the seam)
+  cv::Mat near_fresh, padded;
+  const int reach = config_.ghost_new_edge_reach_px;
+  cv::copyMakeBorder(fresh, padded, 0, 0, reach, reach, cv::BORDER_WRAP);
+  cv::dilate(padded, padded, cv::getStructuringElement(cv::MORPH_RECT, {2 * reach + 1, 2 * reach + 1}));
+  near_fresh = padded(cv::Rect(reach, 0, w, h));
+  for (int i = 0; i < h; ++i) {
+    const int* l = labels.ptr<int>(i);
+    const auto* f = fresh.ptr<std::uint8_t>(i);
+    const auto* nf = near_fresh.ptr<std::uint8_t>(i);
+    for (int j = 0; j < w; ++j) {
+      if (!l[j]) continue;
+      const auto k = static_cast<std::size_t>(l[j]);
+      part_px[k] += nf[j] != 0;
+      if (!f[j]) continue;
+      fresh_box[k] = fresh_px[k]++ ? fresh_box[k] | cv::Rect(j, i, 1, 1) : cv::Rect(j, i, 1, 1);
+    }
+  }
+  std::vector<char> keep(fresh_px.size(), 0);
+  any = false;
+  for (std::size_t k = 1; k < keep.size(); ++k) {
+    keep[k] = part_px[k] >= config_.min_area_px && fresh_px[k] >= config_.ghost_new_edge_px &&
+              std::max(fresh_box[k].width, fresh_box[k].height) >= config_.ghost_new_edge_extent_px;
+    any = any || keep[k];
+  }
+  if (!any) return;
+  for (int i = 0; i < h; ++i) {
+    const int* l = labels.ptr<int>(i);
+    const auto* nf = near_fresh.ptr<std::uint8_t>(i);
+    auto* m = mask.ptr<std::uint8_t>(i);
+    auto* g = ghosts.ptr<std::uint8_t>(i);
+    for (int j = 0; j < w; ++j)
+      if (l[j] && nf[j] && keep[static_cast<std::size_t>(l[j])]) {
+        m[j] = 255;
+        g[j] = 0;
+      }
+  }
 }
 
 cv::Mat MotionSegmenter::remove_fused_ghosts(const cv::Mat& changed, const EdgeImages& cur_edge,

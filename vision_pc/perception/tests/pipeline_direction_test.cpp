@@ -219,6 +219,28 @@ TEST(PipelineDirection, ExactWhenStillIsReadAndCheckedAndTheFileEqualsTheBuiltIn
             pp::PipelineConfig{}.segmentation.exact_when_still);
 }
 
+TEST(PipelineDirection, GhostNewEdgeKeysAreReadAndCheckedAndTheFileEqualsTheBuiltIn) {
+  namespace pc = panohead::config;
+  auto read = [](const std::string& yaml) {
+    const auto r = pc::Reader::from_string(yaml);
+    return pp::read_pipeline_config(r.root());
+  };
+  EXPECT_DOUBLE_EQ(read("segmentation: {ghost_new_edge_ratio: 0}\n").segmentation.ghost_new_edge_ratio, 0.0);
+  EXPECT_DOUBLE_EQ(read("segmentation: {ghost_new_edge_ratio: 3}\n").segmentation.ghost_new_edge_ratio, 3.0);
+  EXPECT_EQ(read("segmentation: {ghost_new_edge_reach_px: 4}\n").segmentation.ghost_new_edge_reach_px, 4);
+  expect_refused_naming_key("segmentation", "ghost_new_edge_ratio", {"0.5", "-1", "21", "x"});
+  expect_refused_naming_key("segmentation", "ghost_new_edge_px", {"0", "1.5", "x"});
+  expect_refused_naming_key("segmentation", "ghost_new_edge_extent_px", {"0", "1001", "x"});
+  expect_refused_naming_key("segmentation", "ghost_new_edge_reach_px", {"-1", "21", "x"});
+  const auto file = pc::Reader::from_file(std::string(PANOHEAD_SOURCE_DIR) + "/config/vision_pc.yaml");
+  const auto from_file = pp::read_pipeline_config(file.root()).segmentation;
+  const pp::PipelineConfig built_in;
+  EXPECT_EQ(from_file.ghost_new_edge_ratio, built_in.segmentation.ghost_new_edge_ratio);
+  EXPECT_EQ(from_file.ghost_new_edge_px, built_in.segmentation.ghost_new_edge_px);
+  EXPECT_EQ(from_file.ghost_new_edge_extent_px, built_in.segmentation.ghost_new_edge_extent_px);
+  EXPECT_EQ(from_file.ghost_new_edge_reach_px, built_in.segmentation.ghost_new_edge_reach_px);
+}
+
 TEST(PipelineDirection, BottomCutObjectTakesItsCentreFromTheRememberedHeight) {
   const Eigen::Vector3d f2(0, 0, 0.07);
   const pp::HiddenBottomRule hidden;

@@ -688,6 +688,44 @@ TEST(Segmentation, ExactWhenStillLightMustKeepTheTextureInPlace) {
   EXPECT_EQ(found(true, true), 1u) << "moved by a pixel: motion";
 }
 
+// hil.eval case 3's arm swinging back toward its rest pose, beside a flat wall: the bar rested 12
+// frames (the stack and the held background hold it), then alternates with a pose 3 px to the left,
+// 14 px shorter and darker (foreshortened, turned from the light). Returns the frames (of 4 in that
+// pose) with a region within 3° (hil.eval's match angle; 1°/px here) of the bar at t.
+int bar_swinging_back_found(const SegmentationConfig& c) {
+  const World w;
+  MotionSegmenter seg(w.spec, w.valid, c);
+  int found = 0;
+  for (int t = 0; t < 20; ++t) {
+    cv::Mat f = w.frame(Eigen::Matrix3d::Identity(), {});
+    for (int i = 15; i < 75; ++i)  // a faint texture left: the dominant-motion fit needs some
+      for (int j = 85; j < 120; ++j) f.at<cv::Vec3b>(i, j) = cv::Vec3b::all(65) + (f.at<cv::Vec3b>(i, j) / 16);
+    const bool swung = t >= 12 && t % 2 == 0;
+    const int col = swung ? 97 : 100, bottom = swung ? 46 : 60;
+    const std::uint8_t tone = swung ? 165 : 210;
+    for (int i = 30; i < bottom; ++i) {
+      for (int j = col; j < col + 4; ++j) f.at<cv::Vec3b>(i, j) = cv::Vec3b::all(tone);
+      for (const int j : {col - 1, col + 4}) f.at<cv::Vec3b>(i, j) = (f.at<cv::Vec3b>(i, j) / 2) + cv::Vec3b::all(tone / 2);
+    }
+    const auto regions = seg.process(f, Eigen::Matrix3d::Identity(), true);
+    if (!swung) continue;
+    for (const auto& r : regions) found += std::hypot(r.col - (col + 1.5), r.row - 0.5 * (30 + bottom - 1)) < 3.0 ? 1 : 0;
+  }
+  return found;
+}
+
+TEST(Segmentation, ABarSwingingBackOverItsStoredCopyIsFoundByItsNewEdges) {
+  // The region is the bar at t fused with its copy's revealed end, in about the copy's columns: by
+  // its outline (the copy's sharp sides) a ghost, and changed since t−1 everywhere, so the fused
+  // split takes no part off. Inside it frame t has edges that neither the background nor t−1 has
+  // there (the bar's end, its shifted sides); the region's part around them is the bar (2.8° low:
+  // it takes some of the revealed place). Found at t = 12, 14, 16, not at t = 18.
+  SegmentationConfig off;
+  off.ghost_new_edge_ratio = 0;
+  EXPECT_EQ(bar_swinging_back_found(SegmentationConfig{}), 3);
+  EXPECT_EQ(bar_swinging_back_found(off), 0) << "the synthetic swing no longer needs the new-edge rule";
+}
+
 TEST(Segmentation, EdgeImagesTreatUnseenPixelsAsZero) {
   // The ghost tests sum outline strengths along a region's boundary: one NaN there (a background
   // pixel with too few samples, next to the mirror ring) made the sum NaN and the test false.

@@ -73,6 +73,13 @@ struct SegmentationConfig {
   // background is the median of still samples (not a fallback: held value, median of all samples;
   // see docs/perception.md).
   bool exact_when_still = true;
+  // A ghost region that changed since t−1 holds a mover over its own stored copy if frame t has,
+  // inside it, at least ghost_new_edge_px pixels whose edge (per axis) exceeds this × both the
+  // background's and t−1's nearby (3×3): its part near them returns to the mask (0 disables).
+  double ghost_new_edge_ratio = 2.0;
+  int ghost_new_edge_px = 5;
+  int ghost_new_edge_extent_px = 10;  // ... spread over at least this (bounding box's longer side)
+  int ghost_new_edge_reach_px = 2;  // the mover kept: the region's pixels this close to a new edge
 };
 
 struct Region {
@@ -160,6 +167,8 @@ class MotionSegmenter {
   void suppress_misregistration(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
   void suppress_local_illumination(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
   cv::Mat remove_ghosts(const EdgeImages& cur_edge, const EdgeImages& bg_edge, cv::Mat& mask) const;
+  void keep_ghosts_with_new_edges(const cv::Mat& changed, const EdgeImages& cur_edge, const EdgeImages& bg_edge,
+                                  double sigma, cv::Mat& ghosts, cv::Mat& mask) const;
   void label_first_frames(const cv::Mat& cur);
 
   PanoramaSpec spec_;
