@@ -1,5 +1,6 @@
 #include "panohead/perception/segmentation.hpp"
 
+#include "order_stats.hpp"
 #include "wrap_ops.hpp"
 
 #include <Eigen/Dense>
@@ -23,9 +24,7 @@ double elapsed_ms(std::chrono::steady_clock::time_point since) {
 // noise), at least floor_sigma; with 16 samples or fewer, floor_sigma. Reorders abs_values.
 double mad_sigma(std::vector<float>& abs_values, double floor_sigma) {
   if (abs_values.size() <= 16) return floor_sigma;
-  auto mid = abs_values.begin() + static_cast<std::ptrdiff_t>(abs_values.size() / 2);
-  std::nth_element(abs_values.begin(), mid, abs_values.end());
-  return std::max(floor_sigma, 1.4826 * static_cast<double>(*mid));
+  return std::max(floor_sigma, 1.4826 * static_cast<double>(kth_smallest_nonnegative(abs_values, abs_values.size() / 2)));
 }
 
 int find_root(std::vector<int>& parent, int x) {
@@ -36,7 +35,7 @@ int find_root(std::vector<int>& parent, int x) {
   return x;
 }
 
-// Per label of `labels` (n labels) over the pixels where `select` is set (empty: every labelled
+// Per label of `labels` (n labels, 0 outside `rows`) over the pixels where `select` is set (empty: every labelled
 // pixel): area, and on the outline of `region` (a 4-neighbour outside it; columns wrap) the pixel
 // count and the summed edge across it (across_outline's projection) of frame t and of the
 // background — the split tests' cue.
@@ -45,13 +44,13 @@ struct OutlineSums {
   std::vector<double> edge_cur, edge_bg;
 };
 
-OutlineSums outline_sums(const cv::Mat& labels, int n, const cv::Mat& select, const cv::Mat& region,
-                         const EdgeImages& cur_edge, const EdgeImages& bg_edge) {
+OutlineSums outline_sums(const cv::Mat& labels, int n, std::pair<int, int> rows, const cv::Mat& select,
+                         const cv::Mat& region, const EdgeImages& cur_edge, const EdgeImages& bg_edge) {
   const auto size = static_cast<std::size_t>(n);
   OutlineSums s{std::vector<int>(size, 0), std::vector<int>(size, 0), std::vector<double>(size, 0.0),
                 std::vector<double>(size, 0.0)};
   const int w = labels.cols, h = labels.rows;
-  for (int i = 0; i < h; ++i) {
+  for (int i = rows.first; i < rows.second; ++i) {
     const int* l = labels.ptr<int>(i);
     const auto* sel = select.empty() ? nullptr : select.ptr<std::uint8_t>(i);
     for (int j = 0; j < w; ++j) {
@@ -75,6 +74,25 @@ OutlineSums outline_sums(const cv::Mat& labels, int n, const cv::Mat& select, co
   std::uint8_t any = 0;
   for (int j = 0; j < n; ++j) any |= p[j];
   return any != 0;
+}
+
+// First and one past the last row of a CV_8UC1 mask holding a set pixel (equal: none).
+std::pair<int, int> set_rows(const cv::Mat& mask) {
+  int first = mask.rows, last = -1;
+  for (int i = 0; i < mask.rows; ++i)
+    if (any_set(mask.ptr<std::uint8_t>(i), mask.cols)) first = std::min(first, i), last = i;
+  return last < 0 ? std::pair{0, 0} : std::pair{first, last + 1};
+}
+
+// cv::connectedComponents(mask, labels, 8, CV_32S) on `rows` only, the rows that hold mask's set
+// pixels (set_rows): the same components, labels 0 outside them; returns the label count.
+int label_rows(const cv::Mat& mask, cv::Mat& labels, std::pair<int, int> rows) {
+  labels.create(mask.size(), CV_32S);
+  labels.rowRange(0, rows.first).setTo(0);
+  labels.rowRange(rows.second, mask.rows).setTo(0);
+  if (rows.first == rows.second) return 1;
+  cv::Mat band = labels.rowRange(rows.first, rows.second);
+  return cv::connectedComponents(mask.rowRange(rows.first, rows.second), band, 8, CV_32S);
 }
 
 // moving[j] = 255 where the region mask is set and the stored sample equals frame t within lim
@@ -111,27 +129,50 @@ std::vector<std::pair<int, int>> batcher_network(int n) {
 }
 
 void clean_mask(cv::Mat& mask, int close_px, int open_px) {
+  // Only rows within close_px + open_px + 2 of a set pixel can change or reach one (the closing and
+  // the opening each reach half their kernel, twice): farther rows stay 0, so the band of the rows
+  // that hold the mask gives the whole panorama's result (most rows hold none).
+  const auto [first, end] = set_rows(mask);
+  if (first == end) return;
+  const int margin = close_px + open_px + 2;
+  cv::Mat band = mask.rowRange(std::max(0, first - margin), std::min(mask.rows, end + margin));
   const int pad = std::max(close_px, open_px) + 1;
   cv::Mat padded;
-  cv::copyMakeBorder(mask, padded, pad, pad, 0, 0, cv::BORDER_CONSTANT, 0);
+  cv::copyMakeBorder(band, padded, pad, pad, 0, 0, cv::BORDER_CONSTANT | cv::BORDER_ISOLATED, 0);
   cv::copyMakeBorder(padded, padded, 0, 0, pad, pad, cv::BORDER_WRAP);
   if (close_px > 1)
     cv::morphologyEx(padded, padded, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {close_px, close_px}));
   if (open_px > 1)
     cv::morphologyEx(padded, padded, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, {open_px, open_px}));
-  padded(cv::Rect(pad, pad, mask.cols, mask.rows)).copyTo(mask);
+  padded(cv::Rect(pad, pad, band.cols, band.rows)).copyTo(band);
+}
+
+void dilate_near_set(const cv::Mat& src, cv::Mat& dst, const cv::Mat& kernel) {
+  CV_Assert(src.type() == CV_8UC1);
+  const auto [first, end] = set_rows(src);
+  if (dst.data != src.data) {
+    dst.create(src.size(), CV_8UC1);
+    dst.setTo(0);
+  }
+  if (first == end) return;
+  // Rows farther than the kernel's height from a set pixel stay 0; the band's views read the rows
+  // around it as cv::dilate's border (they hold 0 in src, as its constant border would).
+  const int y0 = std::max(0, first - kernel.rows), y1 = std::min(src.rows, end + kernel.rows);
+  cv::Mat out = dst.rowRange(y0, y1);
+  cv::dilate(src.rowRange(y0, y1), out, kernel);
 }
 
 std::vector<Region> extract_regions(const cv::Mat& mask, const cv::Mat& score, const cv::Mat& bgr,
                                     const PanoramaSpec& spec, int min_area_px) {
   CV_Assert(mask.type() == CV_8UC1 && bgr.type() == CV_8UC3 && bgr.size() == mask.size());
   cv::Mat labels;
-  const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
+  const auto rows = set_rows(mask);
+  const int n = label_rows(mask, labels, rows);
   std::vector<int> parent(static_cast<std::size_t>(n));
   std::iota(parent.begin(), parent.end(), 0);
   const int w = mask.cols;
   std::vector<char> on_seam(static_cast<std::size_t>(n), 0);
-  for (int i = 0; i < mask.rows; ++i) {
+  for (int i = rows.first; i < rows.second; ++i) {
     const int l = labels.at<int>(i, 0);
     if (l == 0) continue;
     for (int di = -1; di <= 1; ++di) {
@@ -146,7 +187,14 @@ std::vector<Region> extract_regions(const cv::Mat& mask, const cv::Mat& score, c
   }
   std::vector<Accum> acc(static_cast<std::size_t>(n));
   const double da = spec.azimuth_step_rad(), de = spec.elevation_step_rad();
-  for (int i = 0; i < mask.rows; ++i) {
+  // The columns' azimuth cosines and sines once (the same values), not per region pixel.
+  std::vector<double> cos_az(static_cast<std::size_t>(w)), sin_az(cos_az.size());
+  for (int j = 0; j < w; ++j) {
+    const double az = spec.col_to_azimuth(j);
+    cos_az[static_cast<std::size_t>(j)] = std::cos(az);
+    sin_az[static_cast<std::size_t>(j)] = std::sin(az);
+  }
+  for (int i = rows.first; i < rows.second; ++i) {
     const int* lp = labels.ptr<int>(i);
     const auto* px = bgr.ptr<cv::Vec3b>(i);
     const float* sp = score.empty() ? nullptr : score.ptr<float>(i);
@@ -157,10 +205,9 @@ std::vector<Region> extract_regions(const cv::Mat& mask, const cv::Mat& score, c
       const int root = find_root(parent, lp[j]);
       Accum& a = acc[static_cast<std::size_t>(root)];
       if (on_seam[static_cast<std::size_t>(lp[j])]) a.seam = true;
-      const double az = spec.col_to_azimuth(j);
       a.n += 1;
-      a.sum_cos += std::cos(az);
-      a.sum_sin += std::sin(az);
+      a.sum_cos += cos_az[static_cast<std::size_t>(j)];
+      a.sum_sin += sin_az[static_cast<std::size_t>(j)];
       a.sum_row += i;
       a.solid += da * de * cos_e;
       if (sp) a.score += sp[j];
@@ -173,7 +220,7 @@ std::vector<Region> extract_regions(const cv::Mat& mask, const cv::Mat& score, c
     }
   }
   // Second pass: bounding boxes (need the seam flag of the merged region first).
-  for (int i = 0; i < mask.rows; ++i) {
+  for (int i = rows.first; i < rows.second; ++i) {
     const int* lp = labels.ptr<int>(i);
     for (int j = 0; j < w; ++j) {
       if (lp[j] == 0) continue;
@@ -230,22 +277,31 @@ namespace {
 constexpr float kUnseen = std::numeric_limits<float>::quiet_NaN();
 }  // namespace
 
-EdgeImages edge_images(const cv::Mat& img) {
+EdgeImages edge_images(const cv::Mat& img) { return edge_images(img, {0, img.rows}); }
+
+EdgeImages edge_images(const cv::Mat& img, std::pair<int, int> rows) {
   // cv::patchNaNs, not setTo(0, z != z): OpenCV's compare never matches NaN, so that mask was
   // empty and a NaN's Sobel poisoned every outline sum it touched (the region was never a ghost).
-  // wrap_sobel's padded copy made once for both gradients (and patched there, not in a clone); the
-  // images are views of the gradients' inner columns, not cropped copies.
+  // wrap_sobel's padded copy made once for both gradients (and patched there, not in a clone), of
+  // `rows` and the row on either side (the 3×3 Sobel's reach; replicated at the panorama's edges).
+  EdgeImages e;
+  e.dx = cv::Mat::zeros(img.size(), CV_32FC1);
+  e.dy = cv::Mat::zeros(img.size(), CV_32FC1);
+  e.magnitude = cv::Mat::zeros(img.size(), CV_32FC1);
+  if (rows.first >= rows.second) return e;
   constexpr int kPad = 2;
+  const int r0 = std::max(0, rows.first - 1), r1 = std::min(img.rows, rows.second + 1);
   cv::Mat padded, gx, gy;
-  cv::copyMakeBorder(img, padded, 0, 0, kPad, kPad, cv::BORDER_WRAP);
+  cv::copyMakeBorder(img.rowRange(r0, r1), padded, 0, 0, kPad, kPad, cv::BORDER_WRAP | cv::BORDER_ISOLATED);
   cv::patchNaNs(padded, 0.0);
   cv::Sobel(padded, gx, CV_32F, 1, 0, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
   cv::Sobel(padded, gy, CV_32F, 0, 1, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
-  const cv::Rect inner(kPad, 0, img.cols, img.rows);
-  EdgeImages e;
-  e.dx = gx(inner);
-  e.dy = gy(inner);
-  cv::magnitude(e.dx, e.dy, e.magnitude);
+  const cv::Rect inner(kPad, rows.first - r0, img.cols, rows.second - rows.first);
+  cv::Mat dx = e.dx.rowRange(rows.first, rows.second), dy = e.dy.rowRange(rows.first, rows.second);
+  cv::Mat magnitude = e.magnitude.rowRange(rows.first, rows.second);
+  gx(inner).copyTo(dx);
+  gy(inner).copyTo(dy);
+  cv::magnitude(dx, dy, magnitude);
   return e;
 }
 
@@ -579,8 +635,8 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
         u[j] = 1;
       }
     }
-    std::vector<float> scratch;
-    scratch.reserve(static_cast<std::size_t>(gray.total() / 4));
+    std::vector<float>& scratch = sigma_samples_;
+    scratch.clear();
     for (int i = 0; i < gray.rows; i += 2) {
       const float* r = residual.ptr<float>(i);
       const auto* u = usable.ptr<std::uint8_t>(i);
@@ -600,10 +656,12 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
       const auto* exact_row = exact_px_.ptr<std::uint8_t>(i);
       float* sc = score_.ptr<float>(i);
       auto* m = mask_.ptr<std::uint8_t>(i);
+      // Branch-free (vectorised): the score of an unused pixel is computed and dropped.
       for (int j = 0; j < gray.cols; ++j) {
-        if (!u[j] || !v[j]) continue;
-        sc[j] = std::fabs(r[j]) / std::sqrt(sigma2 + (exact_row[j] ? 0.f : delta2) * g2[j]);
-        m[j] = sc[j] > thr ? 255 : 0;
+        const bool use = (u[j] != 0) & (v[j] != 0);
+        const float s = std::fabs(r[j]) / std::sqrt(sigma2 + (exact_row[j] ? 0.f : delta2) * g2[j]);
+        sc[j] = use ? s : 0.f;
+        m[j] = use & (s > thr) ? 255 : 0;
       }
     }
     // Lighting event: the median |frame − background| is taken over the whole panorama, so a
@@ -629,8 +687,10 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   if (!stack_.empty() && cv::countNonZero(mask_) > 0) changed = changed_since_last(seen_gray, noise_sigma);
   if (config_.ghost_edge_ratio > 0 && cv::countNonZero(mask_) > 0) {
     clean_mask(mask_, config_.close_px, config_.open_px);
-    cur_edge = edge_images(seen_gray);
-    bg_edge = edge_images(background);
+    // The ghost tests read the edges at pixels of this mask only.
+    const auto rows = set_rows(mask_);
+    cur_edge = edge_images(seen_gray, rows);
+    bg_edge = edge_images(background, rows);
     ghosts = remove_ghosts(cur_edge, bg_edge, mask_);
   }
   if (config_.ghost_edge_ratio > 0 && !stack_.empty() && cv::countNonZero(mask_) > 0) {
@@ -653,7 +713,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
       else cv::bitwise_or(fused_ghosts, parts, fused_ghosts);
     }
   }
-  if (!ghosts.empty()) cv::dilate(ghosts, ghosts, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
+  if (!ghosts.empty()) dilate_near_set(ghosts, ghosts, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
   // Static regions leave the output but stay out of the background (they are stored as moving):
   // a mover that only paused (an oscillation's turning point) must not be learnt, and one that
   // stopped is learnt by the median's fallback in ≈ N/2 frames, silently.
@@ -664,8 +724,14 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
 
   t0 = std::chrono::steady_clock::now();
   clean_mask(mask_, config_.close_px, config_.open_px);
-  if (config_.vertical_close_px > 1)
-    cv::morphologyEx(mask_, mask_, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_RECT, {1, config_.vertical_close_px}));
+  if (config_.vertical_close_px > 1) {
+    // On the rows near the mask only (farther rows stay 0: see clean_mask).
+    const auto [first, end] = set_rows(mask_);
+    const int reach = 2 * config_.vertical_close_px;
+    cv::Mat band = mask_.rowRange(std::max(0, first - reach), std::min(mask_.rows, end + reach));
+    if (first < end)
+      cv::morphologyEx(band, band, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_RECT, {1, config_.vertical_close_px}));
+  }
   if (!illumination_event) regions = extract_regions(mask_, score_, pano_bgr, spec_, config_.min_area_px);
   if (stats) {
     stats->noise_sigma = decided ? noise_sigma : 0.0;
@@ -675,7 +741,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   cv::Mat stored_mask;
   if (config_.moving_dilate_px > 0) {
     const int k = 2 * config_.moving_dilate_px + 1;
-    cv::dilate(mask_, stored_mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
+    dilate_near_set(mask_, stored_mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
   } else {
     stored_mask = mask_.clone();
   }
@@ -748,10 +814,10 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   return regions;
 }
 
-double MotionSegmenter::difference_sigma(const cv::Mat& cur) const {
+double MotionSegmenter::difference_sigma(const cv::Mat& cur) {
   const cv::Mat& f1 = stack_[0].gray;
-  std::vector<float> diffs;
-  diffs.reserve(cur.total() / 4);
+  std::vector<float>& diffs = sigma_samples_;
+  diffs.clear();
   for (int i = 0; i < cur.rows; i += 2) {
     const float* c = cur.ptr<float>(i);
     const float* p = f1.ptr<float>(i);
@@ -768,7 +834,7 @@ cv::Mat MotionSegmenter::differs_from_both(const cv::Mat& mid, const cv::Mat& a,
   const auto s2 = static_cast<float>(sigma_d * sigma_d);
   const auto delta2 = static_cast<float>(misregistration_px() * misregistration_px());
   const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
-  cv::Mat m = cv::Mat::zeros(mid.size(), CV_8UC1);
+  cv::Mat m(mid.size(), CV_8UC1);  // every pixel written below
   for (int i = 0; i < mid.rows; ++i) {
     const float* x = mid.ptr<float>(i);
     const float* y = a.ptr<float>(i);
@@ -784,7 +850,7 @@ cv::Mat MotionSegmenter::differs_from_both(const cv::Mat& mid, const cv::Mat& a,
   clean_mask(m, config_.close_px, config_.open_px);
   if (config_.moving_dilate_px > 0) {
     const int k = 2 * config_.moving_dilate_px + 1;
-    cv::dilate(m, m, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
+    dilate_near_set(m, m, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
   }
   return m;
 }
@@ -846,15 +912,19 @@ cv::Mat MotionSegmenter::remove_ghosts(const EdgeImages& cur_edge, const EdgeIma
   // diagonal stretch of the outline, but on a texture whose gradients point every way it keeps
   // ≈ 2/π of them at random, so alone it drops a finely textured mover about as often as not.
   cv::Mat labels;
-  const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
-  cv::Mat inner;
-  cv::erode(mask, inner, cv::getStructuringElement(cv::MORPH_RECT, {3, 3}));
+  const auto rows = set_rows(mask);
+  const int n = label_rows(mask, labels, rows);
+  cv::Mat inner(mask.size(), CV_8UC1);  // read on `rows` only; the band's view erodes with the rows around it
+  if (rows.first < rows.second) {
+    cv::Mat inner_rows = inner.rowRange(rows.first, rows.second);
+    cv::erode(mask.rowRange(rows.first, rows.second), inner_rows, cv::getStructuringElement(cv::MORPH_RECT, {3, 3}));
+  }
   struct Sums {
     double axes = 0.0, projection = 0.0;
   };
   const auto size = static_cast<std::size_t>(n);
   std::vector<Sums> edge_cur(size), edge_bg(size);
-  for (int i = 0; i < mask.rows; ++i) {
+  for (int i = rows.first; i < rows.second; ++i) {
     const int* l = labels.ptr<int>(i);
     const auto* in = inner.ptr<std::uint8_t>(i);
     for (int j = 0; j < mask.cols; ++j) {
@@ -873,7 +943,7 @@ cv::Mat MotionSegmenter::remove_ghosts(const EdgeImages& cur_edge, const EdgeIma
   for (std::size_t k = 1; k < size; ++k)
     ghost[k] = edge_bg[k].axes > r * edge_cur[k].axes && edge_bg[k].projection > r * edge_cur[k].projection;
   cv::Mat out = cv::Mat::zeros(mask.size(), CV_8UC1);
-  for (int i = 0; i < mask.rows; ++i) {
+  for (int i = rows.first; i < rows.second; ++i) {
     const int* l = labels.ptr<int>(i);
     auto* m = mask.ptr<std::uint8_t>(i);
     auto* o = out.ptr<std::uint8_t>(i);
@@ -930,7 +1000,7 @@ cv::Mat MotionSegmenter::rescue_movers_from_ghosts(const cv::Mat& changed, const
   }
   // The remainder is judged as the split parts are, by its own stretch of the region's outline
   // (where it faces the parts split off, frame t and the background both hold the mover's copy).
-  const OutlineSums sums = outline_sums(labels, n, remainder, moved, cur_edge, bg_edge);
+  const OutlineSums sums = outline_sums(labels, n, {0, mask.rows}, remainder, moved, cur_edge, bg_edge);
   std::vector<int> kept = sums.area;
   for (std::size_t k = 1; k < kept.size(); ++k)
     if (kept[k] < config_.min_area_px || sums.outline[k] < 8 || sums.edge_bg[k] > config_.ghost_edge_ratio * sums.edge_cur[k])
@@ -965,9 +1035,10 @@ cv::Mat MotionSegmenter::remove_fused_ghosts(const cv::Mat& changed, const EdgeI
   cv::Mat unchanged;
   cv::bitwise_and(mask, ~changed, unchanged);
   cv::Mat labels;
-  const int n = cv::connectedComponents(unchanged, labels, 8, CV_32S);
-  const OutlineSums sums = outline_sums(labels, n, cv::Mat(), mask, cur_edge, bg_edge);
-  const int w = mask.cols, h = mask.rows;
+  const auto rows = set_rows(unchanged);
+  const int n = label_rows(unchanged, labels, rows);
+  const OutlineSums sums = outline_sums(labels, n, rows, cv::Mat(), mask, cur_edge, bg_edge);
+  const int w = mask.cols;
   cv::Mat out = cv::Mat::zeros(mask.size(), CV_8UC1);
   std::vector<char> ghost(sums.area.size(), 0);
   bool any = false;
@@ -977,7 +1048,7 @@ cv::Mat MotionSegmenter::remove_fused_ghosts(const cv::Mat& changed, const EdgeI
     any = any || ghost[k];
   }
   if (!any) return out;
-  for (int i = 0; i < h; ++i) {
+  for (int i = rows.first; i < rows.second; ++i) {
     const int* l = labels.ptr<int>(i);
     auto* m = mask.ptr<std::uint8_t>(i);
     auto* o = out.ptr<std::uint8_t>(i);
@@ -1025,9 +1096,10 @@ cv::Mat MotionSegmenter::remove_static_regions(const cv::Mat& changed, cv::Mat& 
   // changed (hil.eval case 2's far person B and near person, 0.2–0.4° since t−1), while an object
   // that stopped changes in none but noise.
   cv::Mat labels;
-  const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
+  const auto rows = set_rows(mask);
+  const int n = label_rows(mask, labels, rows);
   std::vector<int> total(static_cast<std::size_t>(n), 0), n_changed(total.size(), 0), was_moving(total.size(), 0);
-  for (int i = 0; i < mask.rows; ++i) {
+  for (int i = rows.first; i < rows.second; ++i) {
     const int* l = labels.ptr<int>(i);
     const auto* ch = changed.ptr<std::uint8_t>(i);
     const std::uint8_t* mv = movers_at_last.empty() ? nullptr : movers_at_last.ptr<std::uint8_t>(i);
@@ -1040,7 +1112,7 @@ cv::Mat MotionSegmenter::remove_static_regions(const cv::Mat& changed, cv::Mat& 
     }
   }
   cv::Mat out = cv::Mat::zeros(mask.size(), CV_8UC1);
-  for (int i = 0; i < mask.rows; ++i) {
+  for (int i = rows.first; i < rows.second; ++i) {
     const int* l = labels.ptr<int>(i);
     auto* m = mask.ptr<std::uint8_t>(i);
     auto* o = out.ptr<std::uint8_t>(i);
@@ -1150,8 +1222,7 @@ void MotionSegmenter::suppress_local_illumination(const cv::Mat& cur, const cv::
       // Pixels served: rows ti·half .. +half−1 (same for columns); window: those ± (k − half)/2.
       const int si = ti * half, sj = tj * half;
       bool any = false;
-      for (int i = si; i < std::min(h, si + half) && !any; ++i)
-        for (int j = sj; j < std::min(w, sj + half) && !any; ++j) any = mask.at<std::uint8_t>(i, j) != 0;
+      for (int i = si; i < std::min(h, si + half) && !any; ++i) any = any_set(mask.ptr<std::uint8_t>(i) + sj, std::min(w, sj + half) - sj);
       if (!any) continue;
       const int y0 = si - (k - half) / 2, x0 = sj - (k - half) / 2;
       Eigen::Matrix4d m = Eigen::Matrix4d::Zero();
@@ -1201,9 +1272,10 @@ void MotionSegmenter::suppress_local_illumination(const cv::Mat& cur, const cv::
   // differently (a head in front of a wall): a flagged region that light explains mostly
   // (≥ illumination_region_share of its pixels) goes whole.
   cv::Mat labels;
-  const int n_labels = cv::connectedComponents(before, labels, 8, CV_32S);
+  const auto rows = set_rows(before);
+  const int n_labels = label_rows(before, labels, rows);
   std::vector<int> total(static_cast<std::size_t>(n_labels), 0), kept(total.size(), 0);
-  for (int i = 0; i < mask.rows; ++i) {
+  for (int i = rows.first; i < rows.second; ++i) {
     const int* l = labels.ptr<int>(i);
     const auto* m = mask.ptr<std::uint8_t>(i);
     for (int j = 0; j < mask.cols; ++j) {
@@ -1212,7 +1284,7 @@ void MotionSegmenter::suppress_local_illumination(const cv::Mat& cur, const cv::
     }
   }
   const double share = config_.illumination_region_share;
-  for (int i = 0; i < mask.rows; ++i) {
+  for (int i = rows.first; i < rows.second; ++i) {
     const int* l = labels.ptr<int>(i);
     auto* m = mask.ptr<std::uint8_t>(i);
     for (int j = 0; j < mask.cols; ++j) {

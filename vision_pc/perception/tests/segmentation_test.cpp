@@ -11,6 +11,7 @@
 #include <vector>
 #include <numbers>
 
+#include "../src/order_stats.hpp"
 #include "panohead/perception/ego_motion.hpp"
 #include "synthetic.hpp"
 
@@ -971,6 +972,110 @@ TEST(Panorama, FullFrameUnwarpAveragesTheBlockUnderEachRay) {
       ++checked;
     }
   EXPECT_GT(checked, 40);
+}
+
+// clean_mask as it was before it worked on the rows near the mask only (the whole panorama).
+void clean_mask_whole(cv::Mat& mask, int close_px, int open_px) {
+  const int pad = std::max(close_px, open_px) + 1;
+  cv::Mat padded;
+  cv::copyMakeBorder(mask, padded, pad, pad, 0, 0, cv::BORDER_CONSTANT, 0);
+  cv::copyMakeBorder(padded, padded, 0, 0, pad, pad, cv::BORDER_WRAP);
+  if (close_px > 1)
+    cv::morphologyEx(padded, padded, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {close_px, close_px}));
+  if (open_px > 1)
+    cv::morphologyEx(padded, padded, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, {open_px, open_px}));
+  padded(cv::Rect(pad, pad, mask.cols, mask.rows)).copyTo(mask);
+}
+
+// Sparse random masks: blobs and specks in a few row bands, some touching the top or bottom row
+// or crossing the seam, and the empty mask.
+std::vector<cv::Mat> sparse_masks() {
+  std::vector<cv::Mat> out;
+  cv::RNG rng(5);
+  for (int t = 0; t < 40; ++t) {
+    cv::Mat m = cv::Mat::zeros(154, 720, CV_8UC1);
+    const int blobs = t % 5;
+    for (int b = 0; b < blobs; ++b) {
+      const int y = t % 7 == 0 ? 0 : (t % 7 == 1 ? 153 : rng.uniform(0, 154));
+      const int x = t % 3 == 0 ? 719 : rng.uniform(0, 720);
+      cv::ellipse(m, {x, y}, {rng.uniform(1, 30), rng.uniform(1, 20)}, rng.uniform(0, 180), 0, 360, 255, cv::FILLED);
+      for (int k = 0; k < 30; ++k)  // specks and holes near it
+        m.at<std::uint8_t>(std::clamp(y + rng.uniform(-25, 26), 0, 153), (x + rng.uniform(-40, 41) + 720) % 720) ^= 255;
+    }
+    out.push_back(m);
+  }
+  return out;
+}
+
+TEST(CleanMask, RowsNearTheMaskGiveTheWholePanoramasResult) {
+  for (const auto& [close_px, open_px] : {std::pair{5, 3}, std::pair{1, 3}, std::pair{9, 1}, std::pair{4, 6}}) {
+    for (const cv::Mat& m : sparse_masks()) {
+      cv::Mat expected = m.clone(), got = m.clone();
+      clean_mask_whole(expected, close_px, open_px);
+      clean_mask(got, close_px, open_px);
+      ASSERT_EQ(cv::countNonZero(expected != got), 0) << close_px << " " << open_px;
+    }
+  }
+}
+
+TEST(DilateNearSet, EqualsCvDilateInPlaceAndIntoAnotherMask) {
+  for (const int k : {3, 5, 9}) {
+    const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k});
+    for (const cv::Mat& m : sparse_masks()) {
+      cv::Mat expected, into = cv::Mat(m.size(), CV_8UC1, cv::Scalar(7)), in_place = m.clone();
+      cv::dilate(m, expected, kernel);
+      dilate_near_set(m, into, kernel);
+      dilate_near_set(in_place, in_place, kernel);
+      ASSERT_EQ(cv::countNonZero(expected != into), 0) << k;
+      ASSERT_EQ(cv::countNonZero(expected != in_place), 0) << k;
+    }
+  }
+}
+
+TEST(KthSmallestNonnegative, SameValueAsNthElement) {
+  cv::RNG rng(3);
+  for (int t = 0; t < 200; ++t) {
+    const int n = rng.uniform(1, 30000);
+    std::vector<float> v(static_cast<std::size_t>(n));
+    for (float& x : v) {
+      switch (t % 4) {
+        case 0: x = std::fabs(static_cast<float>(rng.gaussian(3.0))); break;              // residuals
+        case 1: x = static_cast<float>(rng.uniform(0, 6));  break;                         // grey-level steps: many ties
+        case 2: x = 0.5f * static_cast<float>(rng.uniform(0, 4)); break;                   // half steps, zeros
+        default: x = rng.uniform(0, 2) ? -0.f : std::ldexp(1.f, rng.uniform(-140, 100));  // −0, denormals, huge
+      }
+    }
+    const std::size_t k = static_cast<std::size_t>(rng.uniform(0, n));
+    std::vector<float> ref = v;
+    std::nth_element(ref.begin(), ref.begin() + static_cast<std::ptrdiff_t>(k), ref.end());
+    const float got = kth_smallest_nonnegative(v, k);
+    ASSERT_EQ(got, ref[k]) << "t " << t << " n " << n << " k " << k;
+  }
+}
+
+TEST(EdgeImages, RowsOnlyEqualTheWholePanoramaOnThemAndAreZeroElsewhere) {
+  cv::RNG rng(9);
+  cv::Mat img(154, 720, CV_32FC1);
+  rng.fill(img, cv::RNG::UNIFORM, 0, 255);
+  for (int k = 0; k < 500; ++k)  // unseen pixels, some on the seam and the first and last rows
+    img.at<float>(rng.uniform(0, 154), k % 4 ? rng.uniform(0, 720) : 719 * (k % 8 == 0)) = std::numeric_limits<float>::quiet_NaN();
+  img.row(0).setTo(std::numeric_limits<float>::quiet_NaN());
+  const EdgeImages whole = edge_images(img);
+  const float zero = 0.f;
+  for (const auto& rows : {std::pair{0, 154}, std::pair{0, 1}, std::pair{0, 40}, std::pair{37, 90}, std::pair{120, 154},
+                           std::pair{153, 154}, std::pair{60, 60}}) {
+    const EdgeImages part = edge_images(img, rows);
+    for (const auto& [a, b] : {std::pair{&whole.dx, &part.dx}, std::pair{&whole.dy, &part.dy},
+                               std::pair{&whole.magnitude, &part.magnitude}}) {
+      ASSERT_EQ(b->size(), img.size());
+      for (int i = 0; i < img.rows; ++i) {
+        const bool in = i >= rows.first && i < rows.second;
+        for (int j = 0; j < img.cols; ++j)
+          ASSERT_EQ(std::memcmp(&b->at<float>(i, j), in ? &a->at<float>(i, j) : &zero, sizeof(float)), 0)
+              << rows.first << ".." << rows.second << " at " << i << ", " << j;
+      }
+    }
+  }
 }
 
 }  // namespace

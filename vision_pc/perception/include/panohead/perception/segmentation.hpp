@@ -110,6 +110,8 @@ struct EdgeImages {
   cv::Mat dx, dy, magnitude;  // CV_32FC1, grey levels per pixel
 };
 EdgeImages edge_images(const cv::Mat& img);
+// The same on rows [rows.first, rows.second) only (the rows a mask's pixels hold), 0 elsewhere.
+EdgeImages edge_images(const cv::Mat& img, std::pair<int, int> rows);
 
 // Strength of the edge across a region's outline at its pixel (row, col), for the ghost tests,
 // with n the outline's normal, the 3×3 Sobel of `region` (CV_8UC1; rows beyond the panorama count
@@ -128,6 +130,9 @@ std::pair<OutlineEdge, OutlineEdge> across_outline(const EdgeImages& cur, const 
 
 // Morphological clean-up with horizontal wrap (close then open).
 void clean_mask(cv::Mat& mask, int close_px, int open_px);
+// cv::dilate(src, dst, kernel) of a CV_8UC1 mask (default border), computed only on the rows near
+// its set pixels; dst may be src.
+void dilate_near_set(const cv::Mat& src, cv::Mat& dst, const cv::Mat& kernel);
 
 class MotionSegmenter {
  public:
@@ -147,7 +152,7 @@ class MotionSegmenter {
   void suppress_illumination(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const;
   // Robust σ of frame t − stored t−1, and the pixels of `mid` that differ from both `a` and `b` by
   // the residual test's rule with it (three-frame differencing; cleaned and dilated like a decision).
-  double difference_sigma(const cv::Mat& cur) const;
+  double difference_sigma(const cv::Mat& cur);
   cv::Mat differs_from_both(const cv::Mat& mid, const cv::Mat& a, const cv::Mat& b, double sigma_d) const;
   void relabel_missed_movers(const cv::Mat& cur);
   // `changed`: changed_since_last()'s mask of frame t (the tests below all use the same rule).
@@ -185,6 +190,7 @@ class MotionSegmenter {
   std::vector<std::pair<int, int>> sorting_network_;
   std::vector<float> median_still_, median_all_;  // per-row scratch of the background median
   std::vector<int> median_n_still_, median_n_all_;
+  std::vector<float> sigma_samples_;  // the robust σ's samples (residual, three-frame difference), reused
   std::vector<cv::Mat> carry_gray_, carry_mask_;  // the stack's previous buffers, reused by the next carry
   cv::Mat everywhere_;  // CV_8UC1, all set: a carry that samples every pixel, as cv::remap does
 };
