@@ -105,6 +105,43 @@ int label_rows(const cv::Mat& mask, cv::Mat& labels, std::pair<int, int> rows) {
   }
 }
 
+// The per-pixel tests below on restrict pointers (the uint8 output may otherwise alias the float
+// inputs, and GCC then keeps the loops scalar): vectorised, the same operations per pixel.
+
+// o[j] = 255 where x differs from both y and z: (x − y)², (x − z)² > thr2·(s2 + delta2·g2) (NaN: not).
+[[gnu::noinline]] void differs_row(const float* __restrict x, const float* __restrict y, const float* __restrict z,
+                                   const float* __restrict g2, std::uint8_t* __restrict o, int n, float thr2, float s2,
+                                   float delta2) {
+  for (int j = 0; j < n; ++j) {
+    const float lim = thr2 * (s2 + delta2 * g2[j]);
+    const float dy = x[j] - y[j], dz = x[j] - z[j];
+    o[j] = (dy * dy > lim) & (dz * dz > lim) ? 255 : 0;
+  }
+}
+
+// ch[j] = 0 where (c − p)² ≤ thr2·(sigma2 + delta2·g2), else 255 (NaN: changed).
+[[gnu::noinline]] void changed_row(const float* __restrict c, const float* __restrict p, const float* __restrict g2,
+                                   std::uint8_t* __restrict ch, int n, float thr2, float sigma2, float delta2) {
+  for (int j = 0; j < n; ++j) {
+    const float d = c[j] - p[j];
+    ch[j] = d * d <= thr2 * (sigma2 + delta2 * g2[j]) ? 0 : 255;
+  }
+}
+
+// Where usable and valid: sc = |r| / √(sigma2 + δ²·g2) (δ² = 0 where exact), m = 255 if sc > thr;
+// elsewhere 0 (the score of an unused pixel is computed and dropped).
+[[gnu::noinline]] void score_row(const float* __restrict r, const float* __restrict g2, const std::uint8_t* __restrict u,
+                                 const std::uint8_t* __restrict v, const std::uint8_t* __restrict exact,
+                                 float* __restrict sc, std::uint8_t* __restrict m, int n, float sigma2, float delta2,
+                                 float thr) {
+  for (int j = 0; j < n; ++j) {
+    const bool use = (u[j] != 0) & (v[j] != 0);
+    const float s = std::fabs(r[j]) / std::sqrt(sigma2 + (exact[j] ? 0.f : delta2) * g2[j]);
+    sc[j] = use ? s : 0.f;
+    m[j] = use & (s > thr) ? 255 : 0;
+  }
+}
+
 struct Accum {
   double n = 0, sum_cos = 0, sum_sin = 0, sum_row = 0, solid = 0, score = 0;
   cv::Vec3d sum_bgr{}, sum_bgr2{};
@@ -648,22 +685,9 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     const auto sigma2 = static_cast<float>(sigma * sigma);
     const auto delta2 = static_cast<float>(config_.misregistration_px * config_.misregistration_px);
     const auto thr = static_cast<float>(config_.threshold);
-    for (int i = 0; i < gray.rows; ++i) {
-      const float* r = residual.ptr<float>(i);
-      const float* g2 = gradient_noise_.ptr<float>(i);
-      const auto* u = usable.ptr<std::uint8_t>(i);
-      const auto* v = joint.ptr<std::uint8_t>(i);
-      const auto* exact_row = exact_px_.ptr<std::uint8_t>(i);
-      float* sc = score_.ptr<float>(i);
-      auto* m = mask_.ptr<std::uint8_t>(i);
-      // Branch-free (vectorised): the score of an unused pixel is computed and dropped.
-      for (int j = 0; j < gray.cols; ++j) {
-        const bool use = (u[j] != 0) & (v[j] != 0);
-        const float s = std::fabs(r[j]) / std::sqrt(sigma2 + (exact_row[j] ? 0.f : delta2) * g2[j]);
-        sc[j] = use ? s : 0.f;
-        m[j] = use & (s > thr) ? 255 : 0;
-      }
-    }
+    for (int i = 0; i < gray.rows; ++i)
+      score_row(residual.ptr<float>(i), gradient_noise_.ptr<float>(i), usable.ptr<std::uint8_t>(i), joint.ptr<std::uint8_t>(i),
+                exact_px_.ptr<std::uint8_t>(i), score_.ptr<float>(i), mask_.ptr<std::uint8_t>(i), gray.cols, sigma2, delta2, thr);
     // Lighting event: the median |frame − background| is taken over the whole panorama, so a
     // mover covering a share q < ½ of it can raise σ only to the 0.5/(1 − q) quantile of the
     // static pixels' residual — 2× at q ≈ 0.4 for Gaussian noise. A jump beyond
@@ -835,18 +859,9 @@ cv::Mat MotionSegmenter::differs_from_both(const cv::Mat& mid, const cv::Mat& a,
   const auto delta2 = static_cast<float>(misregistration_px() * misregistration_px());
   const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
   cv::Mat m(mid.size(), CV_8UC1);  // every pixel written below
-  for (int i = 0; i < mid.rows; ++i) {
-    const float* x = mid.ptr<float>(i);
-    const float* y = a.ptr<float>(i);
-    const float* z = b.ptr<float>(i);
-    const float* g2 = gradient_noise_.ptr<float>(i);
-    auto* o = m.ptr<std::uint8_t>(i);
-    for (int j = 0; j < mid.cols; ++j) {
-      const float lim = thr2 * (s2 + delta2 * g2[j]);
-      const float dy = x[j] - y[j], dz = x[j] - z[j];
-      o[j] = dy * dy > lim && dz * dz > lim ? 255 : 0;  // NaN (unseen) compares false: not moving
-    }
-  }
+  for (int i = 0; i < mid.rows; ++i)  // NaN (unseen) compares false: not moving
+    differs_row(mid.ptr<float>(i), a.ptr<float>(i), b.ptr<float>(i), gradient_noise_.ptr<float>(i), m.ptr<std::uint8_t>(i),
+                mid.cols, thr2, s2, delta2);
   clean_mask(m, config_.close_px, config_.open_px);
   if (config_.moving_dilate_px > 0) {
     const int k = 2 * config_.moving_dilate_px + 1;
@@ -1070,16 +1085,9 @@ cv::Mat MotionSegmenter::changed_since_last(const cv::Mat& cur, double sigma) co
   const auto delta2 = static_cast<float>(misregistration_px() * misregistration_px());
   const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
   cv::Mat changed(cur.size(), CV_8UC1);
-  for (int i = 0; i < cur.rows; ++i) {
-    const float* c = cur.ptr<float>(i);
-    const float* p = prev.ptr<float>(i);
-    const float* g2 = gradient_noise_.ptr<float>(i);
-    auto* ch = changed.ptr<std::uint8_t>(i);
-    for (int j = 0; j < cur.cols; ++j) {
-      const float d = c[j] - p[j];
-      ch[j] = d * d <= thr2 * (sigma2 + delta2 * g2[j]) ? 0 : 255;
-    }
-  }
+  for (int i = 0; i < cur.rows; ++i)
+    changed_row(cur.ptr<float>(i), prev.ptr<float>(i), gradient_noise_.ptr<float>(i), changed.ptr<std::uint8_t>(i), cur.cols,
+                thr2, sigma2, delta2);
   return changed;
 }
 
