@@ -142,6 +142,31 @@ int label_rows(const cv::Mat& mask, cv::Mat& labels, std::pair<int, int> rows) {
   }
 }
 
+// s = g where seen (in set), else NaN.
+[[gnu::noinline]] void seen_row(const float* __restrict g, const std::uint8_t* __restrict in, float* __restrict s, int n) {
+  for (int j = 0; j < n; ++j) {
+    const float x = g[j];  // read unconditionally: a select, not a branch
+    s[j] = in[j] ? x : std::numeric_limits<float>::quiet_NaN();
+  }
+}
+
+// f = p with NaN (unseen) as 0, v = 255 where seen.
+[[gnu::noinline]] void split_seen_row(const float* __restrict p, float* __restrict f, std::uint8_t* __restrict v, int n) {
+  for (int j = 0; j < n; ++j) {
+    const bool seen = p[j] == p[j];  // NaN ≠ NaN
+    f[j] = seen ? p[j] : 0.f;
+    v[j] = seen ? 255 : 0;
+  }
+}
+
+// Whether a map's source row y falls inside [0, last] (NaN: not): in = 1 / 0, or v cleared where not.
+[[gnu::noinline]] void row_inside(const float* __restrict y, std::uint8_t* __restrict in, int n, float last) {
+  for (int j = 0; j < n; ++j) in[j] = (y[j] >= 0.f) & (y[j] <= last);
+}
+[[gnu::noinline]] void clear_outside_rows(const float* __restrict y, std::uint8_t* __restrict v, int n, float last) {
+  for (int j = 0; j < n; ++j) v[j] = (y[j] >= 0.f) & (y[j] <= last) ? v[j] : 0;
+}
+
 struct Accum {
   double n = 0, sum_cos = 0, sum_sin = 0, sum_row = 0, solid = 0, score = 0;
   cv::Vec3d sum_bgr{}, sum_bgr2{};
@@ -380,12 +405,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   gray8.convertTo(gray, CV_32F);
   wrap_gradient_energy(gray, gradient_noise_);  // |∇I|², for the misregistration term
   cv::Mat seen_gray(gray.size(), CV_32FC1);
-  for (int i = 0; i < gray.rows; ++i) {
-    const float* g = gray.ptr<float>(i);
-    const auto* in = valid_.ptr<std::uint8_t>(i);
-    float* s = seen_gray.ptr<float>(i);
-    for (int j = 0; j < gray.cols; ++j) s[j] = in[j] ? g[j] : kUnseen;
-  }
+  for (int i = 0; i < gray.rows; ++i) seen_row(gray.ptr<float>(i), valid_.ptr<std::uint8_t>(i), seen_gray.ptr<float>(i), gray.cols);
 
   std::vector<Region> regions;
   if (last_gray_.empty()) {
@@ -407,16 +427,8 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   if (stats) stats->have_prediction = predict;
   ego_warp_maps(spec_, predict ? Eigen::Matrix3d(last_pose_.transpose() * r_base_rig) : Eigen::Matrix3d::Identity(), ex, ey);
   cv::Mat prev_filled(last_gray_.size(), CV_32FC1), prev_valid(last_gray_.size(), CV_8UC1);
-  for (int i = 0; i < last_gray_.rows; ++i) {
-    const float* p = last_gray_.ptr<float>(i);
-    float* f = prev_filled.ptr<float>(i);
-    auto* v = prev_valid.ptr<std::uint8_t>(i);
-    for (int j = 0; j < last_gray_.cols; ++j) {
-      const bool seen = p[j] == p[j];  // NaN ≠ NaN
-      f[j] = seen ? p[j] : 0.f;
-      v[j] = seen ? 255 : 0;
-    }
-  }
+  for (int i = 0; i < last_gray_.rows; ++i)
+    split_seen_row(last_gray_.ptr<float>(i), prev_filled.ptr<float>(i), prev_valid.ptr<std::uint8_t>(i), last_gray_.cols);
   // cv::remap(INTER_LINEAR) of the image and cv::remap(INTER_NEAREST) of its mask, both
   // BORDER_WRAP (rows wrap too: the mask is cleared where the map leaves the rows, below, but the
   // fit's pyramid still reads those samples), in one pass with the map decoded once.
@@ -427,12 +439,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
                      everywhere_, 1.f, 0.f);
   {
     const auto last = static_cast<float>(ey.rows - 1);
-    for (int i = 0; i < ey.rows; ++i) {
-      const float* yy = ey.ptr<float>(i);
-      auto* v = warped_valid.ptr<std::uint8_t>(i);
-      for (int j = 0; j < ey.cols; ++j)
-        if (!(yy[j] >= 0.f && yy[j] <= last)) v[j] = 0;
-    }
+    for (int i = 0; i < ey.rows; ++i) clear_outside_rows(ey.ptr<float>(i), warped_valid.ptr<std::uint8_t>(i), ey.cols, last);
   }
   cv::Mat joint;
   cv::bitwise_and(valid_, warped_valid, joint);
@@ -494,11 +501,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   if (!still) {
     inside_rows.create(ey.size(), CV_8UC1);
     const auto last = static_cast<float>(ey.rows - 1);
-    for (int i = 0; i < ey.rows; ++i) {
-      const float* yy = ey.ptr<float>(i);
-      auto* in = inside_rows.ptr<std::uint8_t>(i);
-      for (int j = 0; j < ey.cols; ++j) in[j] = yy[j] >= 0.f && yy[j] <= last;
-    }
+    for (int i = 0; i < ey.rows; ++i) row_inside(ey.ptr<float>(i), inside_rows.ptr<std::uint8_t>(i), ey.cols, last);
   }
   // cv::remap converts float maps to its fixed-point form on every call; converting once for the
   // whole stack (same rounding, so the same samples) saves that per entry.
