@@ -134,6 +134,7 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
   c.occluder_depth_share = st.number("occluder_depth_share", 0.0, 0.9, c.occluder_depth_share);
   c.cut_uncorrelated_bottom = st.boolean("cut_uncorrelated_bottom", c.cut_uncorrelated_bottom);
   c.top_continuation_rows = static_cast<int>(st.integer("top_continuation_rows", 0, 40, c.top_continuation_rows));
+  c.top_continuation_agree = st.boolean("top_continuation_agree", c.top_continuation_agree);
   c.centre_between_ends = st.boolean("centre_between_ends", c.centre_between_ends);
   // The floor's height is an installation parameter: base-frame z in m, or "none" (not known: no prior).
   if (st.has("floor_z_m")) {
@@ -294,6 +295,18 @@ void apply_remembered_heights(std::unordered_map<int, RememberedExtent>& memory,
   });
 }
 
+std::array<double, 2> agreeing_tops(std::array<double, 2> top_rad, std::array<int, 2> rows_grown, int max_rows,
+                                    double row_rad, double tolerance_m,
+                                    const std::function<double(std::size_t, double)>& height_m) {
+  for (;;) {
+    const double dz_m = height_m(0, top_rad[0]) - height_m(1, top_rad[1]);
+    const std::size_t lower = dz_m > 0.0 ? 1 : 0;
+    if (std::fabs(dz_m) <= tolerance_m || rows_grown[lower] >= max_rows) return top_rad;
+    top_rad[lower] += row_rad;
+    ++rows_grown[lower];
+  }
+}
+
 bool Pipeline::bottom_hidden_by_occluder(const StereoObject& o, const cv::Mat& bgr1, const cv::Mat& bgr3,
                                          const cv::Mat& mask1) const {
   if (!(config_.occluder_depth_share > 0.0) || !config_.refine.enabled) return false;
@@ -403,6 +416,14 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
       Eigen::Vector3d x_b = r_base_rig * o.point_m;
       ElevationExtent ext[2] = {region_elevation_extent(mask1, maps_[0].valid, o.r1, spec_),
                                 region_elevation_extent(mask3, maps_[1].valid, o.r3, spec_)};
+      // Base-frame height of camera c's edge at elevation `el`, put at the object's horizontal distance
+      // from that camera plus `offset_m`.
+      auto edge_z = [&](std::size_t c, double el, double offset_m) {
+        const Eigen::Vector3d view_b = r_base_rig * view[c];
+        const double d_c = std::hypot(x_b.x() - view_b.x(), x_b.y() - view_b.y());
+        const Eigen::Vector3d d = r_base_rig * direction(reg[c]->azimuth_rad, el);
+        return view_b.z() + (d_c + offset_m) * d.z() / std::max(1e-9, std::hypot(d.x(), d.y()));
+      };
       // Each edge's horizontal distance from the camera: the object's, plus (for a tilted object) the
       // difference between that end's depth and the whole region's (end_depth_offsets, below).
       auto extent_sums = [&](double top_offset_m, double bottom_offset_m, double& top_sum, double& centre_sum,
@@ -411,12 +432,7 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
         for (std::size_t c = 0; c < 2; ++c) {
           const ElevationExtent& e = ext[c];
           if (!e.top_seen) continue;
-          const Eigen::Vector3d view_b = r_base_rig * view[c];
-          const double d_c = std::hypot(x_b.x() - view_b.x(), x_b.y() - view_b.y());
-          auto base_z = [&](double el, double offset_m) {
-            const Eigen::Vector3d d = r_base_rig * direction(reg[c]->azimuth_rad, el);
-            return view_b.z() + (d_c + offset_m) * d.z() / std::max(1e-9, std::hypot(d.x(), d.y()));
-          };
+          auto base_z = [&](double el, double offset_m) { return edge_z(c, el, offset_m); };
           const double z_top = base_z(e.top_rad, top_offset_m);
           top_sum += z_top, ++n_top;
           if (!e.bottom_seen) continue;
@@ -462,13 +478,26 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
       if (config_.top_continuation_rows > 0 && above_floor && !occluded) {
         const cv::Mat* mask[2] = {&mask1, &mask3};
         bool grown = false;
+        int rows_grown[2] = {0, 0};
         for (std::size_t c = 0; c < 2; ++c) {
           if (!ext[c].top_seen || pano_[c].empty()) continue;
           const int row = region_top_continued_row(*mask[c], pano_[c], *reg[c], spec_, config_.top_continuation_rows);
           if (row < 0) continue;
           const double top_rad = spec_.row_to_elevation(row - 0.5);
+          rows_grown[c] = static_cast<int>(std::lround((top_rad - ext[c].top_rad) / spec_.elevation_step_rad()));
           grown = grown || top_rad != ext[c].top_rad;
           ext[c].top_rad = top_rad;
+        }
+        // The top is one edge both cameras see: where the two continued tops disagree in height by more
+        // than a row's height at the object's distance (each edge is quantised to a row), the lower one
+        // is taken to have stopped early (case 3's arm swung back: its region's top rows are the shaded
+        // arm, the unflagged end above it is lit, so the colour test stops at once in one camera).
+        if (grown && config_.top_continuation_agree && ext[0].top_seen && ext[1].top_seen) {
+          const auto tops = agreeing_tops({ext[0].top_rad, ext[1].top_rad}, {rows_grown[0], rows_grown[1]},
+                                          config_.top_continuation_rows, spec_.elevation_step_rad(),
+                                          std::hypot(x_b.x(), x_b.y()) * spec_.elevation_step_rad(),
+                                          [&](std::size_t c, double el) { return edge_z(c, el, 0.0); });
+          ext[0].top_rad = tops[0], ext[1].top_rad = tops[1];
         }
         if (grown) {
           extent_sums(0.0, 0.0, top_sum, centre_sum, height_sum, bottom_sum, n_top, n_full);

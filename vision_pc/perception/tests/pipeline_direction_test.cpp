@@ -198,6 +198,36 @@ TEST(PipelineDirection, FloorHeightIsReadFromTheStereoSection) {
   EXPECT_THROW(read("stereo: {top_continuation_rows: 2.5}\n"), pc::ConfigError);
   EXPECT_EQ(shipped.centre_between_ends, built_in.centre_between_ends);
   EXPECT_FALSE(read("stereo: {centre_between_ends: false}\n").centre_between_ends);
+  EXPECT_EQ(shipped.top_continuation_agree, built_in.top_continuation_agree);
+  EXPECT_TRUE(built_in.top_continuation_agree);
+  EXPECT_FALSE(read("stereo: {top_continuation_agree: false}\n").top_continuation_agree);
+  EXPECT_THROW(read("stereo: {top_continuation_agree: 2}\n"), pc::ConfigError);
+}
+
+TEST(AgreeingTops, TheLowerTopIsContinuedUntilBothCamerasHeightsAgree) {
+  // Two cameras 0.15 m apart in height, the object 2.2 m away, rows of 0.5°: the top edge 0.06 m
+  // below the lower camera (1-omni) is at −1.56° from it and −5.46° from 3-omni.
+  const double d_m = 2.2, row_rad = 0.5 * kDeg, z1_m = 0.0, z3_m = 0.15, top_m = -0.06;
+  auto height_m = [&](std::size_t c, double el) { return (c == 0 ? z1_m : z3_m) + d_m * std::tan(el); };
+  const double true1 = std::atan((top_m - z1_m) / d_m), true3 = std::atan((top_m - z3_m) / d_m);
+  const double tol_m = d_m * row_rad;
+  // 1-omni's top stopped 4 rows low (its continuation found 1 row), 3-omni's at the true top: 1-omni's
+  // is continued until the two agree within a row's height, i.e. to within a row of its true top.
+  auto tops = pp::agreeing_tops({true1 - 4 * row_rad, true3}, {1, 2}, 6, row_rad, tol_m, height_m);
+  EXPECT_NEAR(tops[1], true3, 1e-12) << "the higher top is kept";
+  EXPECT_LE(std::fabs(tops[0] - true1), row_rad + 1e-12) << (tops[0] - true1) / kDeg;
+  EXPECT_LE(std::fabs(height_m(0, tops[0]) - height_m(1, tops[1])), tol_m);
+  // The same from 3-omni's side.
+  tops = pp::agreeing_tops({true1, true3 - 3 * row_rad}, {0, 0}, 6, row_rad, tol_m, height_m);
+  EXPECT_NEAR(tops[0], true1, 1e-12);
+  EXPECT_LE(std::fabs(tops[1] - true3), row_rad + 1e-12) << (tops[1] - true3) / kDeg;
+  // At most max_rows continued rows in all: 1-omni had 5 of 6, so one more.
+  tops = pp::agreeing_tops({true1 - 4 * row_rad, true3}, {5, 0}, 6, row_rad, tol_m, height_m);
+  EXPECT_NEAR(tops[0], true1 - 3 * row_rad, 1e-12);
+  // Already agreeing (within a row): unchanged.
+  tops = pp::agreeing_tops({true1 - 0.5 * row_rad, true3}, {0, 0}, 6, row_rad, tol_m, height_m);
+  EXPECT_NEAR(tops[0], true1 - 0.5 * row_rad, 1e-12);
+  EXPECT_NEAR(tops[1], true3, 1e-12);
 }
 
 TEST(PipelineDirection, IlluminationEventRatioIsReadAndCheckedAndTheFileEqualsTheBuiltIn) {

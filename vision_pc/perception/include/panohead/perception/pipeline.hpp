@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -97,6 +98,10 @@ struct PipelineConfig {
   // (region_top_continued_row): the end of an object that barely moves (an arm's shoulder end) is in
   // the stored frames too and is not flagged. 0: off.
   int top_continuation_rows = 6;
+  // The continued tops of the two cameras, put at the object's distance, agree in height within one
+  // panorama row's height there (the top is one edge both see): the lower one is continued further,
+  // within top_continuation_rows (agreeing_tops). false: each camera's continuation as found.
+  bool top_continuation_agree = true;
   // Extent above the floor tilted in depth (its ends correlated at depths differing by more than
   // tan 15° of its height): its centre is put at the mean of its ends' depths (the region's depth plus
   // the mean of the two offsets), not at the whole region's correlated depth. false: the region's depth.
@@ -142,6 +147,14 @@ struct FrameResult {
 
 // (α, ε, depth) of o.point_m seen from F2.
 void set_direction_from_point(StereoObject& o, const Eigen::Vector3d& f2);
+
+// The two cameras' tops of one object (elevations, rad; rows_grown: the rows each was continued by,
+// PipelineConfig::top_continuation_agree): while their heights (height_m(camera, elevation), the
+// edge put at the object's distance) differ by more than tolerance_m, the lower one is raised by
+// one row of row_rad, up to max_rows continued rows in all. Returns the tops.
+std::array<double, 2> agreeing_tops(std::array<double, 2> top_rad, std::array<int, 2> rows_grown, int max_rows,
+                                    double row_rad, double tolerance_m,
+                                    const std::function<double(std::size_t, double)>& height_m);
 
 // What a track remembers of its object from the last frame it was seen whole (both edges): its
 // vertical extent and the height of its top (base frame z about the neck pivot).
