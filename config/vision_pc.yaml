@@ -97,9 +97,9 @@ stereo:
                                      #   continued upward by at most this many panorama rows over frame t's pixels that
                                      #   look like its top rows rather than the pixels beside them (an arm's shoulder end
                                      #   barely moves and is not flagged) (0: off)
-  top_continuation_agree: true       # extent_centre: the two cameras' continued tops, put at the object's distance, must
-                                     #   agree in height within one panorama row there; the higher one's continued rows
-                                     #   are taken back until they do (false: each camera's continuation as found)
+  top_continuation_agree: true       # extent_centre: where a top was continued, the two cameras' tops, put at the
+                                     #   object's distance, must agree in height within one panorama row there: the lower
+                                     #   one is continued further, within top_continuation_rows (false: as found)
   centre_between_ends: true          # extent_centre: an extent above the floor whose ends correlate at depths differing
                                      #   by > tan 15° of its height has its centre at the mean of its ends' depths, not the
                                      #   whole region's (false: the region's)
