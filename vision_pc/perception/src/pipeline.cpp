@@ -61,6 +61,8 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
   s.close_px = static_cast<int>(seg.integer("close_px", 1, 31, s.close_px));
   s.open_px = static_cast<int>(seg.integer("open_px", 1, 31, s.open_px));
   s.min_area_px = static_cast<int>(seg.integer("min_area_px", 1, 100000, s.min_area_px));
+  s.min_partner_area_px = static_cast<int>(seg.integer("min_partner_area_px", 1, 100000, s.min_partner_area_px));
+  if (s.min_partner_area_px > s.min_area_px) seg.fail("min_partner_area_px", "must not exceed min_area_px");
   s.valid_erode_px = static_cast<int>(seg.integer("valid_erode_px", 0, 20, s.valid_erode_px));
   s.motion.levels = static_cast<int>(seg.integer("motion_levels", 1, 6, s.motion.levels));
   s.motion.iterations = static_cast<int>(seg.integer("motion_iterations", 1, 20, s.motion.iterations));
@@ -194,6 +196,22 @@ const cv::Mat& Pipeline::last_mask(int camera) const {
   return seg_[i] ? seg_[i]->last_mask() : mog2_[i]->last_mask();
 }
 
+namespace {
+// A region below min_area_px stays in the frame's lists only as a detection's partner.
+void drop_unpaired_small_regions(FrameResult& res, int min_area_px) {
+  for (std::size_t c = 0; c < 2; ++c) {
+    auto& regions = res.regions[c];
+    std::erase_if(regions, [&](const Region& r) {
+      if (r.area_px >= min_area_px) return false;
+      return std::none_of(res.detections.begin(), res.detections.end(), [&](const StereoObject& o) {
+        const Region& p = c == 0 ? o.r1 : o.r3;
+        return p.bbox == r.bbox && p.area_px == r.area_px;
+      });
+    });
+  }
+}
+}  // namespace
+
 std::vector<StereoObject> Pipeline::match(const std::vector<Region>& r1, const std::vector<Region>& r3) const {
   struct Cand {
     double cost;
@@ -201,8 +219,11 @@ std::vector<StereoObject> Pipeline::match(const std::vector<Region>& r1, const s
   };
   std::vector<Cand> cands;
   const Eigen::Vector3d f3 = rig_.f3();
+  const double min_area_px = config_.segmentation.min_area_px;
   for (std::size_t i = 0; i < r1.size(); ++i) {
     for (std::size_t j = 0; j < r3.size(); ++j) {
+      // A region below min_area_px is only a partner (min_partner_area_px): one pair member must be a region.
+      if (r1[i].area_px < min_area_px && r3[j].area_px < min_area_px) continue;
       const auto tri = stereo_.triangulate_rays(direction(r1[i].azimuth_rad, r1[i].elevation_rad),
                                                 direction(r3[j].azimuth_rad, r3[j].elevation_rad));
       if (!tri.valid()) continue;  // rays miss each other (epipolar constraint) or point behind a camera
@@ -574,6 +595,7 @@ FrameResult Pipeline::process(const cv::Mat& bgr1, const cv::Mat& bgr3, std::int
 
   t0 = std::chrono::steady_clock::now();
   res.detections = match(res.regions[0], res.regions[1]);
+  drop_unpaired_small_regions(res, config_.segmentation.min_area_px);
   res.times.match_ms = elapsed_ms(t0);
   t0 = std::chrono::steady_clock::now();
   refine(res.detections, bgr1, bgr3, last_mask(0), last_mask(1), r_br);

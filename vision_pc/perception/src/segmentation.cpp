@@ -678,7 +678,12 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   clean_mask(mask_, config_.close_px, config_.open_px);
   if (config_.vertical_close_px > 1)
     cv::morphologyEx(mask_, mask_, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_RECT, {1, config_.vertical_close_px}));
-  if (!illumination_event) regions = extract_regions(mask_, score_, pano_bgr, spec_, config_.min_area_px);
+  // Regions down to min_partner_area_px: the pipeline keeps those below min_area_px only as the
+  // stereo partner of a region of at least min_area_px in the other camera. Not at the bootstrap
+  // frame, whose differencing labels split a mover into pieces (near_static_far_mover frame 2: the
+  // far walker's head, 26 px, paired with its 37 px piece in 3-omni: a second false detection).
+  const int min_area_px = bootstrap ? config_.min_area_px : std::min(config_.min_area_px, config_.min_partner_area_px);
+  if (!illumination_event) regions = extract_regions(mask_, score_, pano_bgr, spec_, min_area_px);
   if (stats) {
     stats->noise_sigma = decided ? noise_sigma : 0.0;
     stats->illumination_event = illumination_event;

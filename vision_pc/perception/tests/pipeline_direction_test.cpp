@@ -228,6 +228,52 @@ TEST(PipelineDirection, ExactWhenStillIsReadAndCheckedAndTheFileEqualsTheBuiltIn
             pp::PipelineConfig{}.segmentation.exact_when_still);
 }
 
+TEST(PipelineDirection, ARegionBelowMinAreaIsPairedOnlyWithARegionOfTheOtherCamera) {
+  // A thin upright object 2 m away: 1-omni's region 5 columns wide, 3-omni's 1 column (most of it
+  // lost there), both below min_area_px in the second case.
+  const pg::Rig rig = pg::default_rig();
+  const pp::Pipeline p(rig, extent_only());
+  const auto& spec = p.panorama();
+  const double x = 2.0 * std::cos(60 * kDeg), y = 2.0 * std::sin(60 * kDeg);
+  const auto region = [&](const Eigen::Vector3d& view, double z_lo, double z_hi, int cols) {
+    cv::Mat mask = cv::Mat::zeros(spec.height_px, spec.width_px, CV_8UC1);
+    const double d = std::hypot(x - view.x(), y - view.y()), az = std::atan2(y - view.y(), x - view.x());
+    const int col = static_cast<int>(std::lround(spec.azimuth_to_col(az)));
+    for (int i = 0; i < spec.height_px; ++i) {
+      const double e = spec.row_to_elevation(i);
+      if (e <= std::atan2(z_hi - view.z(), d) && e >= std::atan2(z_lo - view.z(), d))
+        mask(cv::Rect(col - cols / 2, i, cols, 1)).setTo(255);
+    }
+    const auto r = pp::extract_regions(mask, cv::Mat(), cv::Mat::zeros(mask.size(), CV_8UC3), spec, 1);
+    EXPECT_EQ(r.size(), 1u);
+    return r.empty() ? pp::Region{} : r[0];
+  };
+  const double z_lo = rig.h_m - 0.5, z_hi = rig.h_m - 0.2;  // ≈ 9° tall: 17–18 rows
+  const pp::Region big1 = region(rig.f1(), z_lo, z_hi, 5), small1 = region(rig.f1(), z_lo, z_hi, 1);
+  const pp::Region small3 = region(rig.f3(), z_lo, z_hi, 1);
+  const int min_area = pp::PipelineConfig{}.segmentation.min_area_px;
+  ASSERT_GE(big1.area_px, min_area);
+  ASSERT_LT(small3.area_px, min_area);
+  ASSERT_LT(small1.area_px, min_area);
+  ASSERT_EQ(p.match({big1}, {small3}).size(), 1u);
+  EXPECT_NEAR(p.match({big1}, {small3})[0].depth_m, 2.0, 0.1);
+  EXPECT_TRUE(p.match({small1}, {small3}).empty()) << "two partners make no pair";
+}
+
+TEST(PipelineDirection, MinPartnerAreaIsReadAndCheckedAndTheFileEqualsTheBuiltIn) {
+  namespace pc = panohead::config;
+  auto read = [](const std::string& yaml) {
+    const auto r = pc::Reader::from_string(yaml);
+    return pp::read_pipeline_config(r.root());
+  };
+  EXPECT_EQ(read("segmentation: {min_partner_area_px: 20}\n").segmentation.min_partner_area_px, 20);
+  EXPECT_EQ(read("segmentation: {min_area_px: 40, min_partner_area_px: 40}\n").segmentation.min_partner_area_px, 40);
+  expect_refused_naming_key("segmentation", "min_partner_area_px", {"0", "31", "2.5", "x"});
+  const auto file = pc::Reader::from_file(std::string(PANOHEAD_SOURCE_DIR) + "/config/vision_pc.yaml");
+  EXPECT_EQ(pp::read_pipeline_config(file.root()).segmentation.min_partner_area_px,
+            pp::PipelineConfig{}.segmentation.min_partner_area_px);
+}
+
 TEST(PipelineDirection, GhostMovingNowIsReadAndCheckedAndTheFileEqualsTheBuiltIn) {
   namespace pc = panohead::config;
   auto read = [](const std::string& yaml) {

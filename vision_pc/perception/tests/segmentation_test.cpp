@@ -328,6 +328,32 @@ TEST(Segmentation, ObjectThatStopsIsNoLongerReportedAsMoving) {
   for (int t = 9; t < 12; ++t) EXPECT_EQ(counts[static_cast<std::size_t>(t)], 0u) << "stopped since t = 7, reported at t = " << t;
 }
 
+// A mover too small for a region of its own (below min_area_px: a disk of 24–28 flagged px) is
+// returned down to min_partner_area_px, for the pipeline to keep as the other camera's partner of
+// a region; not when min_partner_area_px equals min_area_px.
+TEST(Segmentation, RegionBelowMinAreaIsReturnedDownToMinPartnerArea) {
+  const auto areas = [](const SegmentationConfig& c) {
+    World w;
+    MotionSegmenter seg(w.spec, w.valid, c);
+    std::vector<double> a;
+    for (int t = 0; t < 8; ++t) {
+      const auto regions = seg.process(w.frame(Eigen::Matrix3d::Identity(), {{(20 + 5.0 * t) * kDeg, 5 * kDeg, 3.4 * kDeg}}),
+                                       Eigen::Matrix3d::Identity(), true);
+      a.push_back(regions.size() == 1 ? regions[0].area_px : regions.empty() ? 0.0 : -1.0);
+    }
+    return a;
+  };
+  const SegmentationConfig c;
+  const auto with = areas(c);
+  for (std::size_t t = 3; t < with.size(); ++t) {
+    EXPECT_GE(with[t], c.min_partner_area_px) << "t = " << t;
+    EXPECT_LT(with[t], c.min_area_px) << "t = " << t << ": the disk is no longer below min_area_px";
+  }
+  SegmentationConfig off;
+  off.min_partner_area_px = off.min_area_px;
+  for (const double a : areas(off)) EXPECT_EQ(a, 0.0);
+}
+
 // A person pacing near the head: a disk much wider than its motion per frame slows down at its
 // turning point, so its inner pixels are covered in all N stored frames; the median of all
 // samples there is the disk itself, which then trails the returning mover as a fused ghost

@@ -53,6 +53,10 @@ struct SegmentationConfig {
   int close_px = 5;               // closing kernel (merges fragments of one object), pixels, odd
   int open_px = 3;                // opening kernel (removes specks), pixels, odd
   int min_area_px = 30;           // smallest region kept, panorama pixels
+  // Smallest region kept as the other camera's partner of a region of ≥ min_area_px (the pair
+  // must pass the stereo match): a thin mover can lose most of its pixels in one view only (a
+  // still copy of it stored there, its edges against a different wall). ≤ min_area_px; equal: off.
+  int min_partner_area_px = 15;
   int valid_erode_px = 2;         // margin kept from the mirror ring's edges, pixels
   int vertical_close_px = 19;     // extra vertical closing (joins a person's torso and legs), pixels
   int moving_dilate_px = 2;       // moving mask dilation before it is excluded from the background
