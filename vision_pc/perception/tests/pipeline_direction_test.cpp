@@ -68,6 +68,17 @@ void expect_refused_naming_key(const std::string& section, const std::string& ke
   }
 }
 
+// The pipeline config read from YAML text, and from the shipped config/vision_pc.yaml.
+pp::PipelineConfig read_yaml(const std::string& yaml) {
+  const auto r = panohead::config::Reader::from_string(yaml);
+  return pp::read_pipeline_config(r.root());
+}
+
+pp::PipelineConfig shipped_config() {
+  const auto file = panohead::config::Reader::from_file(std::string(PANOHEAD_SOURCE_DIR) + "/config/vision_pc.yaml");
+  return pp::read_pipeline_config(file.root());
+}
+
 pp::PipelineConfig extent_only() {
   pp::PipelineConfig c;
   c.refine.enabled = false;  // no images here: the direction step alone
@@ -170,38 +181,32 @@ TEST(PipelineDirection, BottomCutByTheFieldOfViewStandsOnTheFloor) {
 }
 
 TEST(PipelineDirection, FloorHeightIsReadFromTheStereoSection) {
-  namespace pc = panohead::config;
-  auto read = [](const std::string& yaml) {
-    const auto r = pc::Reader::from_string(yaml);
-    return pp::read_pipeline_config(r.root());
-  };
-  EXPECT_EQ(read("stereo: {direction: extent_centre}\n").floor_z_m, pp::PipelineConfig{}.floor_z_m);
-  EXPECT_DOUBLE_EQ(*read("stereo: {floor_z_m: -0.8}\n").floor_z_m, -0.8);
-  EXPECT_FALSE(read("stereo: {floor_z_m: none}\n").floor_z_m);
+  EXPECT_EQ(read_yaml("stereo: {direction: extent_centre}\n").floor_z_m, pp::PipelineConfig{}.floor_z_m);
+  EXPECT_DOUBLE_EQ(*read_yaml("stereo: {floor_z_m: -0.8}\n").floor_z_m, -0.8);
+  EXPECT_FALSE(read_yaml("stereo: {floor_z_m: none}\n").floor_z_m);
   expect_refused_naming_key("stereo", "floor_z_m", {"abc", "-1.2m", "0.5", "-11", ".nan"});
   // The default robot's configuration file and the built-in default (hil.eval's `vision_pc detect`
   // runs without --config) give the same floor.
-  const auto file = pc::Reader::from_file(std::string(PANOHEAD_SOURCE_DIR) + "/config/vision_pc.yaml");
-  const pp::PipelineConfig shipped = pp::read_pipeline_config(file.root()), built_in;
+  const pp::PipelineConfig shipped = shipped_config(), built_in;
   EXPECT_EQ(shipped.floor_z_m, built_in.floor_z_m);
   EXPECT_EQ(shipped.hidden_bottom.height_share, built_in.hidden_bottom.height_share);
   EXPECT_EQ(shipped.hidden_bottom.top_tolerance_m, built_in.hidden_bottom.top_tolerance_m);
   EXPECT_EQ(shipped.occluder_depth_share, built_in.occluder_depth_share);
-  EXPECT_DOUBLE_EQ(read("stereo: {occluder_depth_share: 0}\n").occluder_depth_share, 0.0);
-  EXPECT_THROW(read("stereo: {occluder_depth_share: 0.95}\n"), pc::ConfigError);
+  EXPECT_DOUBLE_EQ(read_yaml("stereo: {occluder_depth_share: 0}\n").occluder_depth_share, 0.0);
+  EXPECT_THROW(read_yaml("stereo: {occluder_depth_share: 0.95}\n"), panohead::config::ConfigError);
   EXPECT_EQ(shipped.cut_uncorrelated_bottom, built_in.cut_uncorrelated_bottom);
-  EXPECT_FALSE(read("stereo: {cut_uncorrelated_bottom: false}\n").cut_uncorrelated_bottom);
-  EXPECT_THROW(read("stereo: {cut_uncorrelated_bottom: 0.5}\n"), pc::ConfigError);
+  EXPECT_FALSE(read_yaml("stereo: {cut_uncorrelated_bottom: false}\n").cut_uncorrelated_bottom);
+  EXPECT_THROW(read_yaml("stereo: {cut_uncorrelated_bottom: 0.5}\n"), panohead::config::ConfigError);
   EXPECT_EQ(shipped.top_continuation_rows, built_in.top_continuation_rows);
-  EXPECT_EQ(read("stereo: {top_continuation_rows: 0}\n").top_continuation_rows, 0);
-  EXPECT_THROW(read("stereo: {top_continuation_rows: 41}\n"), pc::ConfigError);
-  EXPECT_THROW(read("stereo: {top_continuation_rows: 2.5}\n"), pc::ConfigError);
+  EXPECT_EQ(read_yaml("stereo: {top_continuation_rows: 0}\n").top_continuation_rows, 0);
+  EXPECT_THROW(read_yaml("stereo: {top_continuation_rows: 41}\n"), panohead::config::ConfigError);
+  EXPECT_THROW(read_yaml("stereo: {top_continuation_rows: 2.5}\n"), panohead::config::ConfigError);
   EXPECT_EQ(shipped.centre_between_ends, built_in.centre_between_ends);
-  EXPECT_FALSE(read("stereo: {centre_between_ends: false}\n").centre_between_ends);
+  EXPECT_FALSE(read_yaml("stereo: {centre_between_ends: false}\n").centre_between_ends);
   EXPECT_EQ(shipped.top_continuation_agree, built_in.top_continuation_agree);
   EXPECT_TRUE(built_in.top_continuation_agree);
-  EXPECT_FALSE(read("stereo: {top_continuation_agree: false}\n").top_continuation_agree);
-  EXPECT_THROW(read("stereo: {top_continuation_agree: 2}\n"), pc::ConfigError);
+  EXPECT_FALSE(read_yaml("stereo: {top_continuation_agree: false}\n").top_continuation_agree);
+  EXPECT_THROW(read_yaml("stereo: {top_continuation_agree: 2}\n"), panohead::config::ConfigError);
 }
 
 TEST(AgreeingTops, TheLowerTopIsContinuedUntilBothCamerasHeightsAgree) {
@@ -231,30 +236,18 @@ TEST(AgreeingTops, TheLowerTopIsContinuedUntilBothCamerasHeightsAgree) {
 }
 
 TEST(PipelineDirection, IlluminationEventRatioIsReadAndCheckedAndTheFileEqualsTheBuiltIn) {
-  namespace pc = panohead::config;
-  auto read = [](const std::string& yaml) {
-    const auto r = pc::Reader::from_string(yaml);
-    return pp::read_pipeline_config(r.root());
-  };
-  EXPECT_DOUBLE_EQ(read("segmentation: {illumination_event_ratio: 0}\n").segmentation.illumination_event_ratio, 0.0);
-  EXPECT_DOUBLE_EQ(read("segmentation: {illumination_event_ratio: 4.5}\n").segmentation.illumination_event_ratio, 4.5);
+  EXPECT_DOUBLE_EQ(read_yaml("segmentation: {illumination_event_ratio: 0}\n").segmentation.illumination_event_ratio, 0.0);
+  EXPECT_DOUBLE_EQ(read_yaml("segmentation: {illumination_event_ratio: 4.5}\n").segmentation.illumination_event_ratio, 4.5);
   expect_refused_naming_key("segmentation", "illumination_event_ratio", {"1.2", "-1", "101", "x"});
-  const auto file = pc::Reader::from_file(std::string(PANOHEAD_SOURCE_DIR) + "/config/vision_pc.yaml");
-  EXPECT_EQ(pp::read_pipeline_config(file.root()).segmentation.illumination_event_ratio,
+  EXPECT_EQ(shipped_config().segmentation.illumination_event_ratio,
             pp::PipelineConfig{}.segmentation.illumination_event_ratio);
 }
 
 TEST(PipelineDirection, ExactWhenStillIsReadAndCheckedAndTheFileEqualsTheBuiltIn) {
-  namespace pc = panohead::config;
-  auto read = [](const std::string& yaml) {
-    const auto r = pc::Reader::from_string(yaml);
-    return pp::read_pipeline_config(r.root());
-  };
-  EXPECT_TRUE(read("segmentation: {exact_when_still: true}\n").segmentation.exact_when_still);
-  EXPECT_FALSE(read("segmentation: {exact_when_still: false}\n").segmentation.exact_when_still);
+  EXPECT_TRUE(read_yaml("segmentation: {exact_when_still: true}\n").segmentation.exact_when_still);
+  EXPECT_FALSE(read_yaml("segmentation: {exact_when_still: false}\n").segmentation.exact_when_still);
   expect_refused_naming_key("segmentation", "exact_when_still", {"1.5", "x"});
-  const auto file = pc::Reader::from_file(std::string(PANOHEAD_SOURCE_DIR) + "/config/vision_pc.yaml");
-  EXPECT_EQ(pp::read_pipeline_config(file.root()).segmentation.exact_when_still,
+  EXPECT_EQ(shipped_config().segmentation.exact_when_still,
             pp::PipelineConfig{}.segmentation.exact_when_still);
 }
 
@@ -291,48 +284,30 @@ TEST(PipelineDirection, ARegionBelowMinAreaIsPairedOnlyWithARegionOfTheOtherCame
 }
 
 TEST(PipelineDirection, MinPartnerAreaIsReadAndCheckedAndTheFileEqualsTheBuiltIn) {
-  namespace pc = panohead::config;
-  auto read = [](const std::string& yaml) {
-    const auto r = pc::Reader::from_string(yaml);
-    return pp::read_pipeline_config(r.root());
-  };
-  EXPECT_EQ(read("segmentation: {min_partner_area_px: 20}\n").segmentation.min_partner_area_px, 20);
-  EXPECT_EQ(read("segmentation: {min_area_px: 40, min_partner_area_px: 40}\n").segmentation.min_partner_area_px, 40);
+  EXPECT_EQ(read_yaml("segmentation: {min_partner_area_px: 20}\n").segmentation.min_partner_area_px, 20);
+  EXPECT_EQ(read_yaml("segmentation: {min_area_px: 40, min_partner_area_px: 40}\n").segmentation.min_partner_area_px, 40);
   expect_refused_naming_key("segmentation", "min_partner_area_px", {"0", "31", "2.5", "x"});
-  const auto file = pc::Reader::from_file(std::string(PANOHEAD_SOURCE_DIR) + "/config/vision_pc.yaml");
-  EXPECT_EQ(pp::read_pipeline_config(file.root()).segmentation.min_partner_area_px,
+  EXPECT_EQ(shipped_config().segmentation.min_partner_area_px,
             pp::PipelineConfig{}.segmentation.min_partner_area_px);
 }
 
 TEST(PipelineDirection, GhostMovingNowIsReadAndCheckedAndTheFileEqualsTheBuiltIn) {
-  namespace pc = panohead::config;
-  auto read = [](const std::string& yaml) {
-    const auto r = pc::Reader::from_string(yaml);
-    return pp::read_pipeline_config(r.root());
-  };
-  EXPECT_TRUE(read("segmentation: {ghost_moving_now: true}\n").segmentation.ghost_moving_now);
-  EXPECT_FALSE(read("segmentation: {ghost_moving_now: false}\n").segmentation.ghost_moving_now);
+  EXPECT_TRUE(read_yaml("segmentation: {ghost_moving_now: true}\n").segmentation.ghost_moving_now);
+  EXPECT_FALSE(read_yaml("segmentation: {ghost_moving_now: false}\n").segmentation.ghost_moving_now);
   expect_refused_naming_key("segmentation", "ghost_moving_now", {"1.5", "x"});
-  const auto file = pc::Reader::from_file(std::string(PANOHEAD_SOURCE_DIR) + "/config/vision_pc.yaml");
-  EXPECT_EQ(pp::read_pipeline_config(file.root()).segmentation.ghost_moving_now,
+  EXPECT_EQ(shipped_config().segmentation.ghost_moving_now,
             pp::PipelineConfig{}.segmentation.ghost_moving_now);
 }
 
 TEST(PipelineDirection, GhostNewEdgeKeysAreReadAndCheckedAndTheFileEqualsTheBuiltIn) {
-  namespace pc = panohead::config;
-  auto read = [](const std::string& yaml) {
-    const auto r = pc::Reader::from_string(yaml);
-    return pp::read_pipeline_config(r.root());
-  };
-  EXPECT_DOUBLE_EQ(read("segmentation: {ghost_new_edge_ratio: 0}\n").segmentation.ghost_new_edge_ratio, 0.0);
-  EXPECT_DOUBLE_EQ(read("segmentation: {ghost_new_edge_ratio: 3}\n").segmentation.ghost_new_edge_ratio, 3.0);
-  EXPECT_EQ(read("segmentation: {ghost_new_edge_reach_px: 4}\n").segmentation.ghost_new_edge_reach_px, 4);
+  EXPECT_DOUBLE_EQ(read_yaml("segmentation: {ghost_new_edge_ratio: 0}\n").segmentation.ghost_new_edge_ratio, 0.0);
+  EXPECT_DOUBLE_EQ(read_yaml("segmentation: {ghost_new_edge_ratio: 3}\n").segmentation.ghost_new_edge_ratio, 3.0);
+  EXPECT_EQ(read_yaml("segmentation: {ghost_new_edge_reach_px: 4}\n").segmentation.ghost_new_edge_reach_px, 4);
   expect_refused_naming_key("segmentation", "ghost_new_edge_ratio", {"0.5", "-1", "21", "x"});
   expect_refused_naming_key("segmentation", "ghost_new_edge_px", {"0", "1.5", "x"});
   expect_refused_naming_key("segmentation", "ghost_new_edge_extent_px", {"0", "1001", "x"});
   expect_refused_naming_key("segmentation", "ghost_new_edge_reach_px", {"-1", "21", "x"});
-  const auto file = pc::Reader::from_file(std::string(PANOHEAD_SOURCE_DIR) + "/config/vision_pc.yaml");
-  const auto from_file = pp::read_pipeline_config(file.root()).segmentation;
+  const auto from_file = shipped_config().segmentation;
   const pp::PipelineConfig built_in;
   EXPECT_EQ(from_file.ghost_new_edge_ratio, built_in.segmentation.ghost_new_edge_ratio);
   EXPECT_EQ(from_file.ghost_new_edge_px, built_in.segmentation.ghost_new_edge_px);

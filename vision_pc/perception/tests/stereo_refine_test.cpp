@@ -510,8 +510,8 @@ struct TiltedStrip {
     if (!regions.empty()) region = regions[0];
     return m;
   }
-  pp::StereoObject report() const {
-    const pp::Pipeline p(rig, occlusion_config());
+  pp::StereoObject report(const pp::PipelineConfig& c = occlusion_config()) const {
+    const pp::Pipeline p(rig, c);
     EXPECT_EQ(p.panorama().height_px, spec.height_px);
     pp::StereoObject o;
     o.r1 = r1, o.r3 = r3;
@@ -581,15 +581,8 @@ TEST(TiltedExtent, AnUncorrelatedBottomQuarterIsCutAsThePlaceTheObjectLeft) {
   // Without the rule the extent reaches 6° lower: the centre ≈ 3° low.
   auto off = occlusion_config();
   off.cut_uncorrelated_bottom = false;
-  const pp::Pipeline p(fused.rig, off);
-  pp::StereoObject start;
-  start.r1 = fused.r1, start.r3 = fused.r3;
-  const Eigen::Vector3d dir = fused.spec.direction(fused.r1.col, fused.r1.row);
-  start.point_m = fused.rig.f1() + std::hypot(centre.x() - fused.rig.f1().x(), centre.y() - fused.rig.f1().y()) /
-                                       std::hypot(dir.x(), dir.y()) * dir;
-  std::vector<pp::StereoObject> objs{start};
-  p.refine(objs, fused.bgr1, fused.bgr3, fused.mask1, fused.mask3, Eigen::Matrix3d::Identity());
-  EXPECT_LT(fused.elevation_error_rad(objs[0]), -2.0 * kDeg) << fused.elevation_error_rad(objs[0]) / kDeg;
+  const pp::StereoObject uncut = fused.report(off);
+  EXPECT_LT(fused.elevation_error_rad(uncut), -2.0 * kDeg) << fused.elevation_error_rad(uncut) / kDeg;
 
   // Swung 50° toward the rig and fused so: its ends are correlated without the part cut off, and
   // the centre is put between them (c3el), in depth too (−0.57°, −0.006 m; with the ends left
@@ -647,16 +640,10 @@ TEST(TiltedExtent, ATiltedExtentIsCentredBetweenItsEndsInDepthToo) {
   auto depth_error_m = [&](bool between) {
     auto c = occlusion_config();
     c.centre_between_ends = between;
-    const pp::Pipeline p(forward.rig, c);
-    pp::StereoObject o;
-    o.r1 = forward.r1, o.r3 = forward.r3;
-    const Eigen::Vector3d dir = forward.spec.direction(forward.r1.col, forward.r1.row);
-    o.point_m = forward.rig.f1() + 1.8 / std::hypot(dir.x(), dir.y()) * dir;
-    std::vector<pp::StereoObject> objs{o};
-    p.refine(objs, forward.bgr1, forward.bgr3, forward.mask1, forward.mask3, Eigen::Matrix3d::Identity());
-    EXPECT_TRUE(objs[0].refined);
+    const pp::StereoObject o = forward.report(c);
+    EXPECT_TRUE(o.refined);
     const Eigen::Vector3d v = centre - forward.rig.f2();
-    return objs[0].depth_m - std::hypot(v.x(), v.y());
+    return o.depth_m - std::hypot(v.x(), v.y());
   };
   const double on = depth_error_m(true), off = depth_error_m(false);
   EXPECT_LT(std::fabs(on), 0.016) << on;
