@@ -109,6 +109,10 @@ stereo:
   top_continuation_agree: true       # extent_centre: where a top was continued, the two cameras' tops, put at the
                                      #   object's distance, must agree in height within one panorama row there: the lower
                                      #   one is continued further, within top_continuation_rows (false: as found)
+  bottom_agree: true                 # extent_centre: an extent > 0.1 m above the floor, not occluded, has its two cameras'
+                                     #   bottoms, put at that end's distance, agree in height within one panorama row there:
+                                     #   the lower one is raised to the higher (a region's bottom fails low: the place the
+                                     #   object left fused below it) (false: as found)
   centre_between_ends: true          # extent_centre: an extent above the floor whose ends correlate at depths differing
                                      #   by > tan 15° of its height has its centre at the mean of its ends' depths, not the
                                      #   whole region's (false: the region's)

@@ -143,6 +143,7 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
   c.cut_uncorrelated_bottom = st.boolean("cut_uncorrelated_bottom", c.cut_uncorrelated_bottom);
   c.top_continuation_rows = static_cast<int>(st.integer("top_continuation_rows", 0, 40, c.top_continuation_rows));
   c.top_continuation_agree = st.boolean("top_continuation_agree", c.top_continuation_agree);
+  c.bottom_agree = st.boolean("bottom_agree", c.bottom_agree);
   c.centre_between_ends = st.boolean("centre_between_ends", c.centre_between_ends);
   // The floor's height is an installation parameter: base-frame z in m, or "none" (not known: no prior).
   if (st.has("floor_z_m")) {
@@ -331,6 +332,16 @@ std::array<double, 2> agreeing_tops(std::array<double, 2> top_rad, std::array<in
     if (std::fabs(dz_m) <= tolerance_m || rows_grown[lower] >= max_rows) return top_rad;
     top_rad[lower] += row_rad;
     ++rows_grown[lower];
+  }
+}
+
+std::array<double, 2> agreeing_bottoms(std::array<double, 2> bottom_rad, std::array<double, 2> top_rad, double row_rad,
+                                       double tolerance_m, const std::function<double(std::size_t, double)>& height_m) {
+  for (;;) {
+    const double dz_m = height_m(0, bottom_rad[0]) - height_m(1, bottom_rad[1]);
+    const std::size_t lower = dz_m > 0.0 ? 1 : 0;
+    if (std::fabs(dz_m) <= tolerance_m || bottom_rad[lower] + row_rad >= top_rad[lower]) return bottom_rad;
+    bottom_rad[lower] += row_rad;
   }
 }
 
@@ -537,6 +548,7 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
         // swung toward the cameras, hil.eval case 3) can have its ends at different depths, and an
         // edge put at the object's depth is then off by the end's depth difference (the nearer hand
         // of a forward-swung arm ≈ 1° low at 1.8 m): each end's depth measured (end_depth_offsets).
+        double top_offset_m = 0.0, bottom_offset_m = 0.0;  // each end's depth less the object's (end_depth_offsets)
         if (!o.stands && surface_depth_m && ext[0].top_seen && ext[0].bottom_seen) {
           // A cut-off bottom is not the object's end: the ends are correlated again without it.
           if (bottom_cut) {
@@ -552,7 +564,23 @@ void Pipeline::refine(std::vector<StereoObject>& objects, const cv::Mat& bgr1, c
             const double shift_m = config_.centre_between_ends ? 0.5 * (off->first + off->second) : 0.0;
             const double h = std::hypot(x_b.x(), x_b.y());
             x_b.x() *= (h + shift_m) / h, x_b.y() *= (h + shift_m) / h;
-            extent_sums(off->first - shift_m, off->second - shift_m, top_sum, centre_sum, height_sum, bottom_sum, n_top, n_full);
+            top_offset_m = off->first - shift_m, bottom_offset_m = off->second - shift_m;
+            extent_sums(top_offset_m, bottom_offset_m, top_sum, centre_sum, height_sum, bottom_sum, n_top, n_full);
+          }
+        }
+        // The bottom of an extent above the floor is one edge both cameras see, as the top is: where the
+        // two bottoms, put at that end's distance, disagree by more than a row's height there, the lower
+        // one is raised to the higher. A region's bottom fails low (the place the object left, or t−1's
+        // pose, fused below it: case 3's swung arm, 3-omni's bottom 2.5–4.3° low in frames 12, 19, 26).
+        if (config_.bottom_agree && !o.stands && ext[0].top_seen && ext[0].bottom_seen && ext[1].top_seen &&
+            ext[1].bottom_seen) {
+          const double h_m = std::hypot(x_b.x(), x_b.y()) + bottom_offset_m;
+          const auto bottoms = agreeing_bottoms({ext[0].bottom_rad, ext[1].bottom_rad}, {ext[0].top_rad, ext[1].top_rad},
+                                                spec_.elevation_step_rad(), h_m * spec_.elevation_step_rad(),
+                                                [&](std::size_t c, double el) { return edge_z(c, el, bottom_offset_m); });
+          if (bottoms[0] != ext[0].bottom_rad || bottoms[1] != ext[1].bottom_rad) {
+            ext[0].bottom_rad = bottoms[0], ext[1].bottom_rad = bottoms[1];
+            extent_sums(top_offset_m, bottom_offset_m, top_sum, centre_sum, height_sum, bottom_sum, n_top, n_full);
           }
         }
         o.height_m = height_sum / n_full;

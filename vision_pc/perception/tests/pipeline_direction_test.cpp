@@ -202,6 +202,10 @@ TEST(PipelineDirection, FloorHeightIsReadFromTheStereoSection) {
   EXPECT_TRUE(built_in.top_continuation_agree);
   EXPECT_FALSE(read("stereo: {top_continuation_agree: false}\n").top_continuation_agree);
   EXPECT_THROW(read("stereo: {top_continuation_agree: 2}\n"), pc::ConfigError);
+  EXPECT_EQ(shipped.bottom_agree, built_in.bottom_agree);
+  EXPECT_TRUE(built_in.bottom_agree);
+  EXPECT_FALSE(read("stereo: {bottom_agree: false}\n").bottom_agree);
+  EXPECT_THROW(read("stereo: {bottom_agree: 1.5}\n"), pc::ConfigError);
 }
 
 TEST(AgreeingTops, TheLowerTopIsContinuedUntilBothCamerasHeightsAgree) {
@@ -228,6 +232,32 @@ TEST(AgreeingTops, TheLowerTopIsContinuedUntilBothCamerasHeightsAgree) {
   tops = pp::agreeing_tops({true1 - 0.5 * row_rad, true3}, {0, 0}, 6, row_rad, tol_m, height_m);
   EXPECT_NEAR(tops[0], true1 - 0.5 * row_rad, 1e-12);
   EXPECT_NEAR(tops[1], true3, 1e-12);
+}
+
+TEST(AgreeingBottoms, TheLowerBottomIsRaisedUntilBothCamerasHeightsAgree) {
+  // Two cameras 0.15 m apart in height, the object's bottom end 2.2 m away, rows of 0.5°: the bottom
+  // edge 0.5 m below 1-omni.
+  const double d_m = 2.2, row_rad = 0.5 * kDeg, z1_m = 0.0, z3_m = 0.15, bottom_m = -0.5;
+  auto height_m = [&](std::size_t c, double el) { return (c == 0 ? z1_m : z3_m) + d_m * std::tan(el); };
+  const double true1 = std::atan((bottom_m - z1_m) / d_m), true3 = std::atan((bottom_m - z3_m) / d_m);
+  const double tol_m = d_m * row_rad, top1 = 2.0 * kDeg, top3 = -2.0 * kDeg;
+  // 3-omni's region has the place the object left fused below it, 5 rows: raised to within a row of
+  // its true bottom, 1-omni's kept.
+  auto bottoms = pp::agreeing_bottoms({true1, true3 - 5 * row_rad}, {top1, top3}, row_rad, tol_m, height_m);
+  EXPECT_NEAR(bottoms[0], true1, 1e-12) << "the higher bottom is kept";
+  EXPECT_LE(std::fabs(bottoms[1] - true3), row_rad + 1e-12) << (bottoms[1] - true3) / kDeg;
+  EXPECT_LE(std::fabs(height_m(0, bottoms[0]) - height_m(1, bottoms[1])), tol_m);
+  // The same from 1-omni's side.
+  bottoms = pp::agreeing_bottoms({true1 - 4 * row_rad, true3}, {top1, top3}, row_rad, tol_m, height_m);
+  EXPECT_NEAR(bottoms[1], true3, 1e-12);
+  EXPECT_LE(std::fabs(bottoms[0] - true1), row_rad + 1e-12) << (bottoms[0] - true1) / kDeg;
+  // Never raised to the camera's top: a 3-omni region whose top is 2 rows above its bottom.
+  bottoms = pp::agreeing_bottoms({true1, true3 - 5 * row_rad}, {top1, true3 - 3 * row_rad}, row_rad, tol_m, height_m);
+  EXPECT_NEAR(bottoms[1], true3 - 4 * row_rad, 1e-12);
+  // Already agreeing (within a row): unchanged.
+  bottoms = pp::agreeing_bottoms({true1 - 0.5 * row_rad, true3}, {top1, top3}, row_rad, tol_m, height_m);
+  EXPECT_NEAR(bottoms[0], true1 - 0.5 * row_rad, 1e-12);
+  EXPECT_NEAR(bottoms[1], true3, 1e-12);
 }
 
 TEST(PipelineDirection, IlluminationEventRatioIsReadAndCheckedAndTheFileEqualsTheBuiltIn) {

@@ -411,9 +411,16 @@ TEST(OccludedBottom, BottomHiddenByANearerObjectStandsOnTheFloor) {
 
   auto off = occlusion_config();
   off.occluder_depth_share = 0.0;
+  off.bottom_agree = false;
   const pp::StereoObject measured = s.report(off);
   EXPECT_GT(measured.point_m.z(), centre_z + 0.06) << "without the rule: the visible part's extent centre";
   EXPECT_TRUE(measured.height_m);
+  // Without the occluder rule but with bottom_agree, the crate's top (nearer than the person, so the two
+  // cameras' bottoms disagree by its parallax) has the lower bottom raised: the centre ≈ 0.007 m higher
+  // still. The occluder rule is what keeps that bottom out of the agreement.
+  auto off_agree = off;
+  off_agree.bottom_agree = true;
+  EXPECT_NEAR(s.report(off_agree).point_m.z(), measured.point_m.z(), 0.01);
   // Without a floor height there is no prior to use: the visible extent stays.
   auto no_floor = occlusion_config();
   no_floor.floor_z_m.reset();
@@ -510,8 +517,8 @@ struct TiltedStrip {
     if (!regions.empty()) region = regions[0];
     return m;
   }
-  pp::StereoObject report() const {
-    const pp::Pipeline p(rig, occlusion_config());
+  pp::StereoObject report(const pp::PipelineConfig& config = occlusion_config()) const {
+    const pp::Pipeline p(rig, config);
     EXPECT_EQ(p.panorama().height_px, spec.height_px);
     pp::StereoObject o;
     o.r1 = r1, o.r3 = r3;
@@ -608,6 +615,40 @@ TEST(TiltedExtent, AnUncorrelatedBottomQuarterIsCutAsThePlaceTheObjectLeft) {
   const pp::StereoObject a = alone.report();
   ASSERT_TRUE(a.refined);
   EXPECT_LT(std::fabs(alone.elevation_error_rad(a)), 0.3 * kDeg) << alone.elevation_error_rad(a) / kDeg;
+}
+
+TEST(TiltedExtent, OneCamerasBottomFusedWithThePlaceBelowIsRaisedToTheOthers) {
+  // An arm 1.8 m away, 0.45 m below F2, whose 3-omni region only is fused with 6 rows (3°) below it
+  // over the far wall (t−1's pose or the place it left, in that camera's view): 1-omni's bottom
+  // quarter correlates, so nothing is cut; the two bottoms disagree and the lower is raised.
+  const Eigen::Vector3d centre(1.8 * std::cos(60 * kDeg), 1.8 * std::sin(60 * kDeg), pg::default_rig().h_m - 0.45);
+  auto extend3 = [](TiltedStrip& s) {
+    int bottom = -1;
+    for (int i = 0; i < s.mask3.rows; ++i)
+      if (cv::countNonZero(s.mask3.row(i)) > 0) bottom = i;
+    ASSERT_GT(bottom, 0);
+    for (int j = 0; j < s.mask3.cols; ++j)
+      if (s.mask3.at<std::uint8_t>(bottom, j))
+        for (int i = bottom + 1; i <= std::min(s.mask3.rows - 1, bottom + 6); ++i) s.mask3.at<std::uint8_t>(i, j) = 255;
+    const auto regions = pp::extract_regions(s.mask3, cv::Mat(), cv::Mat::zeros(s.mask3.size(), CV_8UC3), s.spec, 10);
+    ASSERT_EQ(regions.size(), 1u);
+    s.r3 = regions[0];
+  };
+  auto off = occlusion_config();
+  off.bottom_agree = false;
+  for (const double tilt_deg : {0.0, 50.0}) {
+    SCOPED_TRACE(tilt_deg);
+    TiltedStrip s(centre, tilt_deg * kDeg);
+    extend3(s);
+    const pp::StereoObject with = s.report(), without = s.report(off);
+    ASSERT_TRUE(with.refined);
+    ASSERT_TRUE(without.refined);
+    EXPECT_LT(std::fabs(s.elevation_error_rad(with)), 0.3 * kDeg) << s.elevation_error_rad(with) / kDeg;
+    EXPECT_LT(s.elevation_error_rad(without), -0.5 * kDeg) << s.elevation_error_rad(without) / kDeg;
+  }
+  // Both cameras' regions as they are: the bottoms agree, the same report with the rule or without.
+  const TiltedStrip alone(centre, 50 * kDeg);
+  EXPECT_DOUBLE_EQ(alone.report().elevation_rad, alone.report(off).elevation_rad);
 }
 
 TEST(RegionTopContinuedRow, OverRowsThatLookLikeTheRegionNotWhatIsBesideThem) {

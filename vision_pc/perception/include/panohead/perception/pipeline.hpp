@@ -102,6 +102,11 @@ struct PipelineConfig {
   // panorama row's height there (the top is one edge both see): the lower one is continued further,
   // within top_continuation_rows (agreeing_tops). false: each camera's continuation as found.
   bool top_continuation_agree = true;
+  // Extent above the floor, not occluded: the two cameras' bottoms, put at the object's distance, agree
+  // in height within one panorama row's height there; the lower one is raised to the higher
+  // (agreeing_bottoms: a region's bottom fails low, with the place the object left fused below it).
+  // false: each camera's bottom as found.
+  bool bottom_agree = true;
   // Extent above the floor tilted in depth (its ends correlated at depths differing by more than
   // tan 15° of its height): its centre is put at the mean of its ends' depths (the region's depth plus
   // the mean of the two offsets), not at the whole region's correlated depth. false: the region's depth.
@@ -155,6 +160,13 @@ void set_direction_from_point(StereoObject& o, const Eigen::Vector3d& f2);
 std::array<double, 2> agreeing_tops(std::array<double, 2> top_rad, std::array<int, 2> rows_grown, int max_rows,
                                     double row_rad, double tolerance_m,
                                     const std::function<double(std::size_t, double)>& height_m);
+
+// The two cameras' bottoms of one object (elevations, rad; PipelineConfig::bottom_agree): while their
+// heights (height_m(camera, elevation), the edge put at the object's distance) differ by more than
+// tolerance_m, the lower one is raised by one row of row_rad, never to its camera's top (top_rad).
+// Returns the bottoms.
+std::array<double, 2> agreeing_bottoms(std::array<double, 2> bottom_rad, std::array<double, 2> top_rad, double row_rad,
+                                       double tolerance_m, const std::function<double(std::size_t, double)>& height_m);
 
 // What a track remembers of its object from the last frame it was seen whole (both edges): its
 // vertical extent and the height of its top (base frame z about the neck pivot).
