@@ -561,6 +561,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   else if (config_.relabel_by_differencing && stack_.size() >= 2) relabel_missed_movers(seen_gray);
 
   // 4. Background median (selective) and normalised residual.
+  cv::Mat residual_mask;  // the bootstrap frame's residual mask before the ghost and static tests
   score_ = cv::Mat::zeros(gray.size(), CV_32FC1);
   mask_ = cv::Mat::zeros(gray.size(), CV_8UC1);
   cv::Mat background(gray.size(), CV_32FC1, cv::Scalar(kUnseen));
@@ -706,6 +707,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     if (config_.parallax_px > 0) suppress_misregistration(seen_gray, background, sigma, mask_);
     if (config_.shadow_ncc > 0) suppress_illumination(seen_gray, background, mask_);
     if (config_.illumination_window_px > 1) suppress_local_illumination(seen_gray, background, sigma, mask_);
+    if (bootstrap && config_.bootstrap_difference_mask) residual_mask = mask_.clone();
   }
   cv::Mat ghosts, fused_ghosts;
   EdgeImages cur_edge, bg_edge;
@@ -771,16 +773,14 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   if (stats) stats->residual_ms += elapsed_ms(t0);
 
   t0 = std::chrono::steady_clock::now();
-  clean_mask(mask_, config_.close_px, config_.open_px);
-  if (config_.vertical_close_px > 1) {
-    // On the rows near the mask only (farther rows stay 0: see clean_mask).
-    const auto [first, end] = set_rows(mask_);
-    const int reach = 2 * config_.vertical_close_px;
-    cv::Mat band = mask_.rowRange(std::max(0, first - reach), std::min(mask_.rows, end + reach));
-    if (first < end)
-      cv::morphologyEx(band, band, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_RECT, {1, config_.vertical_close_px}));
+  close_output_mask(mask_);
+  cv::Mat output_mask;  // the bootstrap frame's output where it differs from mask_ (which is stored)
+  if (!illumination_event && bootstrap && config_.bootstrap_difference_mask && decided) {
+    output_mask = bootstrap_output(seen_gray, background, residual_mask, changed, noise_sigma, output_at_last);
+    regions = extract_regions(output_mask, score_, pano_bgr, spec_, config_.min_area_px);
+  } else if (!illumination_event) {
+    regions = extract_regions(mask_, score_, pano_bgr, spec_, config_.min_area_px);
   }
-  if (!illumination_event) regions = extract_regions(mask_, score_, pano_bgr, spec_, config_.min_area_px);
   if (stats) {
     stats->noise_sigma = decided ? noise_sigma : 0.0;
     stats->illumination_event = illumination_event;
@@ -796,6 +796,9 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   // A lighting event reports nothing: the output mask (debug images, the annotated video, the next
   // frame's "was a mover at t−1") says so too; the stack still marks what was flagged.
   if (illumination_event) mask_.setTo(0);
+  // The bootstrap's output is not stored: the stored frames' labels and frame 2's stored mask stay
+  // the residual's decision (storing the difference mask moved later frames: near_static frame 4).
+  if (!output_mask.empty()) mask_ = output_mask;
   // A slow mover overlaps its own earlier positions, and stored frames that did not flag all of it
   // (the bootstrap's differencing, or a partial region) hold that part as still: the next medians
   // then pull its region back toward where it was. Inside a region found at t, a stored sample
@@ -877,7 +880,49 @@ double MotionSegmenter::difference_sigma(const cv::Mat& cur) {
   return mad_sigma(diffs, config_.motion.min_sigma);
 }
 
-cv::Mat MotionSegmenter::differs_from_both(const cv::Mat& mid, const cv::Mat& a, const cv::Mat& b, double sigma_d) const {
+cv::Mat MotionSegmenter::bootstrap_output(const cv::Mat& cur, const cv::Mat& background, const cv::Mat& residual_mask,
+                                          cv::Mat& changed, double noise_sigma, const cv::Mat& movers_at_last) {
+  // Frame 2's background has two samples, and where one held a mover the median is half its copy
+  // (or there is none): a mover overlapping its first positions is flagged in parts only (case 2's
+  // checkered persons, near_static_far_mover's striped walker). Where frame 2 differs from both
+  // stored frames (three-frame differencing centred on it, cleaned, not dilated) joins the
+  // residual's mask, and the union passes the same ghost and static tests. Their outline test
+  // reads the background's holes (no still sample in either stored frame) as frame 2 itself, an
+  // edge on neither side: unseen (0) there, the holes' borders made a ghost of case 2's near person.
+  cv::Mat out = differs_from_both(cur, stack_[0].gray, stack_[1].gray, difference_sigma(cur), false);
+  if (!residual_mask.empty()) cv::bitwise_or(out, residual_mask, out);
+  if (cv::countNonZero(out) == 0) return out;
+  cv::Mat filled = background.clone();
+  for (int i = 0; i < filled.rows; ++i) {
+    float* bg = filled.ptr<float>(i);
+    const float* c = cur.ptr<float>(i);
+    for (int j = 0; j < filled.cols; ++j)
+      if (!(bg[j] == bg[j])) bg[j] = c[j];  // NaN: no still sample (c may be NaN too: unseen)
+  }
+  if (changed.empty()) changed = changed_since_last(cur, noise_sigma);
+  if (config_.ghost_edge_ratio > 0) {
+    const EdgeImages cur_edge = edge_images(cur), bg_edge = edge_images(filled);
+    remove_ghosts(cur_edge, bg_edge, out);
+    remove_fused_ghosts(changed, cur_edge, bg_edge, out);
+  }
+  if (config_.static_change_share > 0) remove_static_regions(changed, out, movers_at_last);
+  close_output_mask(out);
+  return out;
+}
+
+void MotionSegmenter::close_output_mask(cv::Mat& mask) const {
+  clean_mask(mask, config_.close_px, config_.open_px);
+  if (config_.vertical_close_px > 1) {
+    // On the rows near the mask only (farther rows stay 0: see clean_mask).
+    const auto [first, end] = set_rows(mask);
+    const int reach = 2 * config_.vertical_close_px;
+    cv::Mat band = mask.rowRange(std::max(0, first - reach), std::min(mask.rows, end + reach));
+    if (first < end)
+      cv::morphologyEx(band, band, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_RECT, {1, config_.vertical_close_px}));
+  }
+}
+
+cv::Mat MotionSegmenter::differs_from_both(const cv::Mat& mid, const cv::Mat& a, const cv::Mat& b, double sigma_d, bool dilate) const {
   // A pair differs where |x − y| > threshold·√(σ_d² + (δ·|∇I|)²), |∇I| of frame t.
   const auto s2 = static_cast<float>(sigma_d * sigma_d);
   const auto delta2 = static_cast<float>(misregistration_px() * misregistration_px());
@@ -887,7 +932,7 @@ cv::Mat MotionSegmenter::differs_from_both(const cv::Mat& mid, const cv::Mat& a,
     differs_row(mid.ptr<float>(i), a.ptr<float>(i), b.ptr<float>(i), gradient_noise_.ptr<float>(i), m.ptr<std::uint8_t>(i),
                 mid.cols, thr2, s2, delta2);
   clean_mask(m, config_.close_px, config_.open_px);
-  if (config_.moving_dilate_px > 0) {
+  if (dilate && config_.moving_dilate_px > 0) {
     const int k = 2 * config_.moving_dilate_px + 1;
     dilate_near_set(m, m, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
   }

@@ -97,10 +97,40 @@ TEST(Segmentation, BootstrapDecidesTheThirdFrameAndKeepsTheFirstFramesMoversOutO
         continue;
       }
       ASSERT_EQ(regions.size(), 1u) << "t = " << t;
-      EXPECT_NEAR(regions[0].azimuth_rad / kDeg, az_deg, 1.0) << "t = " << t;
+      // Frame 2's output also holds where it differs from both stored frames
+      // (bootstrap_difference_mask), which takes in the strip its textured disk left since frame 1
+      // (moved by less than its diameter): its region lags by ≈ 1.6° there, not after.
+      const double tolerance_deg = t == 2 ? 2.0 : 1.0;
+      EXPECT_NEAR(regions[0].azimuth_rad / kDeg, az_deg, tolerance_deg) << "t = " << t;
       EXPECT_NEAR(regions[0].elevation_rad / kDeg, 5.0, 1.0) << "t = " << t;
     }
   }
+}
+
+TEST(Segmentation, BootstrapFrameFindsATexturedMoverOverlappingItsFirstPositions) {
+  // A textured disk of radius 6° moving 2°/frame covers most of its frame-2 place in frames 0 and 1:
+  // the two-sample background there is its own copy (or none), so the residual flags it in parts.
+  // Where frame 2 differs from both stored frames (its texture moved) gives the whole disk.
+  const auto at_frame_2 = [](bool difference_mask) {
+    World w;
+    SegmentationConfig cfg;
+    cfg.bootstrap_difference_mask = difference_mask;
+    MotionSegmenter seg(w.spec, w.valid, cfg);
+    std::vector<Region> regions;
+    for (int t = 0; t < 3; ++t)
+      regions = seg.process(w.frame(Eigen::Matrix3d::Identity(), {{(20 + 2.0 * t) * kDeg, 5 * kDeg, 6 * kDeg}}),
+                            Eigen::Matrix3d::Identity(), true);
+    return regions;
+  };
+  const auto regions = at_frame_2(true);
+  ASSERT_EQ(regions.size(), 1u);
+  EXPECT_NEAR(regions[0].azimuth_rad / kDeg, 24.0, 1.0);
+  EXPECT_NEAR(regions[0].elevation_rad / kDeg, 5.0, 1.0);
+  EXPECT_GT(regions[0].area_px, 0.7 * std::numbers::pi * 36) << "most of the disk (1 px/°)";
+  const auto without = at_frame_2(false);
+  double largest = 0;
+  for (const auto& r : without) largest = std::max(largest, r.area_px);
+  EXPECT_LT(largest, 0.7 * std::numbers::pi * 36) << "the synthetic no longer shows the residual's partial region";
 }
 
 TEST(Segmentation, HeadPitchIsCompensatedFromJointStates) {

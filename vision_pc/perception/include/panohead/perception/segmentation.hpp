@@ -66,6 +66,7 @@ struct SegmentationConfig {
   double static_change_share = 0.05;  // a region with fewer pixels changed since t−1 is static: absorbed (0 disables)
   double stopped_mover_change_share = 0.02;  // the same for a region half in t−1's output (a mover there): static below this
   bool bootstrap = true;              // decide from the third frame on, labelling the first two by three-frame differencing
+  bool bootstrap_difference_mask = true;  // the bootstrap frame's output also where it differs from both stored frames (not stored)
   bool relabel_by_differencing = true;  // stored t−1 also marked moving where it differs from t−2 and t (a missed mover)
   int held_background_frames = 24;    // fewer than min_history still samples: the last still value up to this old, frames (0 disables)
   double illumination_event_ratio = 3.0;  // residual σ above this × the previous frame's: lighting event, no regions (0 disables)
@@ -164,9 +165,16 @@ class MotionSegmenter {
  private:
   void suppress_illumination(const cv::Mat& cur, const cv::Mat& background, cv::Mat& mask) const;
   // Robust σ of frame t − stored t−1, and the pixels of `mid` that differ from both `a` and `b` by
-  // the residual test's rule with it (three-frame differencing; cleaned and dilated like a decision).
+  // the residual test's rule with it (three-frame differencing; cleaned, and dilated like a decision
+  // unless `dilate` is false).
   double difference_sigma(const cv::Mat& cur);
-  cv::Mat differs_from_both(const cv::Mat& mid, const cv::Mat& a, const cv::Mat& b, double sigma_d) const;
+  cv::Mat differs_from_both(const cv::Mat& mid, const cv::Mat& a, const cv::Mat& b, double sigma_d, bool dilate = true) const;
+  // The bootstrap frame's output mask (bootstrap_difference_mask): its residual mask before the
+  // ghost and static tests, joined to where frame 2 differs from both stored frames, then tested.
+  cv::Mat bootstrap_output(const cv::Mat& cur, const cv::Mat& background, const cv::Mat& residual_mask, cv::Mat& changed,
+                           double noise_sigma, const cv::Mat& movers_at_last);
+  // The output mask's cleaning: opening/closing, then the vertical closing (a walker's torso and feet).
+  void close_output_mask(cv::Mat& mask) const;
   void relabel_missed_movers(const cv::Mat& cur);
   // `changed`: changed_since_last()'s mask of frame t (the tests below all use the same rule).
   cv::Mat changed_since_last(const cv::Mat& cur, double sigma) const;
