@@ -34,6 +34,7 @@ segmentation:                        # perception.md: ego-motion prediction + ro
   min_history: 3                     # [1, 15] (≤ history_frames) frames needed before a regular decision
   bootstrap: true                    # decide the third frame by three-frame differencing (labels the first two too)
   bootstrap_difference_mask: true    # the third frame's output also where it differs from both stored frames (then the same ghost/static tests; not stored)
+  bootstrap_second_frame: true       # the second frame's output where it differs from the first, less the places a mover left (not stored)
   relabel_by_differencing: true      # stored t−1 also moving where it differs from both t−2 and t (a missed mover kept out of the median)
   close_px: 5                        # [1, 31] px; closing kernel (joins fragments of one object)
   open_px: 3                         # [1, 31] px; opening kernel (removes specks)

@@ -78,6 +78,7 @@ PipelineConfig read_pipeline_config(const config::Section& root) {
     seg.fail("illumination_event_ratio", "must be 0 (off) or at least 1.5 (the frame-to-frame spread of σ)");
   s.bootstrap = seg.boolean("bootstrap", s.bootstrap);
   s.bootstrap_difference_mask = seg.boolean("bootstrap_difference_mask", s.bootstrap_difference_mask);
+  s.bootstrap_second_frame = seg.boolean("bootstrap_second_frame", s.bootstrap_second_frame);
   s.relabel_by_differencing = seg.boolean("relabel_by_differencing", s.relabel_by_differencing);
   s.exact_when_still = seg.boolean("exact_when_still", s.exact_when_still);
   s.ghost_moving_now = seg.boolean("ghost_moving_now", s.ghost_moving_now);

@@ -774,9 +774,12 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
 
   t0 = std::chrono::steady_clock::now();
   close_output_mask(mask_);
-  cv::Mat output_mask;  // the bootstrap frame's output where it differs from mask_ (which is stored)
+  cv::Mat output_mask;  // frames 1 and 2's output where it differs from mask_ (which is stored)
   if (!illumination_event && bootstrap && config_.bootstrap_difference_mask && decided) {
     output_mask = bootstrap_output(seen_gray, background, residual_mask, changed, noise_sigma, output_at_last);
+    regions = extract_regions(output_mask, score_, pano_bgr, spec_, config_.min_area_px);
+  } else if (!illumination_event && config_.bootstrap && config_.bootstrap_second_frame && stack_.size() == 1) {
+    output_mask = second_frame_output(seen_gray);
     regions = extract_regions(output_mask, score_, pano_bgr, spec_, config_.min_area_px);
   } else if (!illumination_event) {
     regions = extract_regions(mask_, score_, pano_bgr, spec_, config_.min_area_px);
@@ -796,8 +799,8 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   // A lighting event reports nothing: the output mask (debug images, the annotated video, the next
   // frame's "was a mover at t−1") says so too; the stack still marks what was flagged.
   if (illumination_event) mask_.setTo(0);
-  // The bootstrap's output is not stored: the stored frames' labels and frame 2's stored mask stay
-  // the residual's decision (storing the difference mask moved later frames: near_static frame 4).
+  // The first frames' outputs are not stored: the stored frames' labels and frame 2's stored mask
+  // stay the bootstrap's decision (storing the difference mask moved later frames: near_static frame 4).
   if (!output_mask.empty()) mask_ = output_mask;
   // A slow mover overlaps its own earlier positions, and stored frames that did not flag all of it
   // (the bootstrap's differencing, or a partial region) hold that part as still: the next medians
@@ -906,6 +909,22 @@ cv::Mat MotionSegmenter::bootstrap_output(const cv::Mat& cur, const cv::Mat& bac
     remove_fused_ghosts(changed, cur_edge, bg_edge, out);
   }
   if (config_.static_change_share > 0) remove_static_regions(changed, out, movers_at_last);
+  close_output_mask(out);
+  return out;
+}
+
+cv::Mat MotionSegmenter::second_frame_output(const cv::Mat& cur) {
+  // One stored frame: where frame 1 differs from frame 0 holds a mover's place now and the place
+  // it left (and what the parallax test excuses, as at any frame). A region whose outline is stronger in frame 0 than in frame 1 is the place it left
+  // (the ghost test with frame 0 as background); what is left is reported. Measured on hil.eval's 7
+  // spools: every second-frame mover found, no false positive (docs/perception.md, branch boot).
+  const cv::Mat& f0 = stack_[0].gray;
+  const double sigma_d = difference_sigma(cur);
+  cv::Mat out = differs_from_both(cur, f0, f0, sigma_d, false);
+  if (cv::countNonZero(out) == 0) return out;
+  // Frame 0 stands in for the background in the parallax test (a near static object shifted).
+  if (config_.parallax_px > 0) suppress_misregistration(cur, f0, sigma_d, out);
+  if (config_.ghost_edge_ratio > 0) remove_ghosts(edge_images(cur), edge_images(f0), out);
   close_output_mask(out);
   return out;
 }

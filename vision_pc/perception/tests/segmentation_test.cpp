@@ -40,8 +40,8 @@ TEST(Segmentation, StaticHeadFindsTheMoverAtItsCurrentPosition) {
   for (int t = 0; t < 10; ++t) {
     regions = seg.process(w.frame(Eigen::Matrix3d::Identity(), {{(20 + 4.0 * t) * kDeg, 5 * kDeg, 5 * kDeg}}),
                           Eigen::Matrix3d::Identity(), true);
-    if (t < 2) {
-      EXPECT_TRUE(regions.empty()) << "decided before three frames were seen";
+    if (t == 0) {
+      EXPECT_TRUE(regions.empty()) << "decided with no stored frame";
     }
   }
   ASSERT_EQ(regions.size(), 1u);
@@ -131,6 +131,34 @@ TEST(Segmentation, BootstrapFrameFindsATexturedMoverOverlappingItsFirstPositions
   double largest = 0;
   for (const auto& r : without) largest = std::max(largest, r.area_px);
   EXPECT_LT(largest, 0.7 * std::numbers::pi * 36) << "the synthetic no longer shows the residual's partial region";
+}
+
+TEST(Segmentation, SecondFrameReportsTheMoverNotThePlaceItLeft) {
+  // One stored frame: frame 1 differs from frame 0 where the disk is now and where it was; the place
+  // it left has its outline in frame 0 and is dropped. Nothing of it is stored: frame 2 is decided
+  // as without the key. (A disk moving by less than its diameter is one region with the place it
+  // left: 5°/frame, r 4°, lags 2.4° at frame 1; 10°/frame, the closing joins the two.)
+  const auto run = [](bool second_frame) {
+    World w;
+    SegmentationConfig cfg;
+    cfg.bootstrap_second_frame = second_frame;
+    MotionSegmenter seg(w.spec, w.valid, cfg);
+    std::vector<std::vector<Region>> out;
+    for (int t = 0; t < 4; ++t)
+      out.push_back(seg.process(w.frame(Eigen::Matrix3d::Identity(), {{(20 + 15.0 * t) * kDeg, 5 * kDeg, 4 * kDeg}}),
+                                Eigen::Matrix3d::Identity(), true));
+    return out;
+  };
+  const auto with = run(true), without = run(false);
+  EXPECT_TRUE(with[0].empty());
+  ASSERT_EQ(with[1].size(), 1u) << "the place the disk left (20°) is not reported";
+  EXPECT_NEAR(with[1][0].azimuth_rad / kDeg, 35.0, 1.0);
+  EXPECT_NEAR(with[1][0].elevation_rad / kDeg, 5.0, 1.0);
+  EXPECT_TRUE(without[1].empty());
+  for (int t : {2, 3}) {
+    ASSERT_EQ(with[t].size(), without[t].size()) << "t = " << t;
+    for (std::size_t k = 0; k < with[t].size(); ++k) EXPECT_EQ(with[t][k].area_px, without[t][k].area_px) << "t = " << t;
+  }
 }
 
 TEST(Segmentation, HeadPitchIsCompensatedFromJointStates) {

@@ -67,6 +67,7 @@ struct SegmentationConfig {
   double stopped_mover_change_share = 0.02;  // the same for a region half in t−1's output (a mover there): static below this
   bool bootstrap = true;              // decide from the third frame on, labelling the first two by three-frame differencing
   bool bootstrap_difference_mask = true;  // the bootstrap frame's output also where it differs from both stored frames (not stored)
+  bool bootstrap_second_frame = true;  // with bootstrap: the second frame's output where it differs from the first (not stored)
   bool relabel_by_differencing = true;  // stored t−1 also marked moving where it differs from t−2 and t (a missed mover)
   int held_background_frames = 24;    // fewer than min_history still samples: the last still value up to this old, frames (0 disables)
   double illumination_event_ratio = 3.0;  // residual σ above this × the previous frame's: lighting event, no regions (0 disables)
@@ -173,6 +174,9 @@ class MotionSegmenter {
   // ghost and static tests, joined to where frame 2 differs from both stored frames, then tested.
   cv::Mat bootstrap_output(const cv::Mat& cur, const cv::Mat& background, const cv::Mat& residual_mask, cv::Mat& changed,
                            double noise_sigma, const cv::Mat& movers_at_last);
+  // The second frame's output mask (bootstrap_second_frame): where it differs from frame 0, less
+  // the regions whose outline frame 0 holds (the places a mover left).
+  cv::Mat second_frame_output(const cv::Mat& cur);
   // The output mask's cleaning: opening/closing, then the vertical closing (a walker's torso and feet).
   void close_output_mask(cv::Mat& mask) const;
   void relabel_missed_movers(const cv::Mat& cur);
