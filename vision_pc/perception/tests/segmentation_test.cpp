@@ -40,8 +40,8 @@ TEST(Segmentation, StaticHeadFindsTheMoverAtItsCurrentPosition) {
   for (int t = 0; t < 10; ++t) {
     regions = seg.process(w.frame(Eigen::Matrix3d::Identity(), {{(20 + 4.0 * t) * kDeg, 5 * kDeg, 5 * kDeg}}),
                           Eigen::Matrix3d::Identity(), true);
-    if (t < 2) {
-      EXPECT_TRUE(regions.empty()) << "decided before three frames were seen";
+    if (t == 0) {
+      EXPECT_TRUE(regions.empty()) << "decided with no stored frame";
     }
   }
   ASSERT_EQ(regions.size(), 1u);
@@ -97,9 +97,67 @@ TEST(Segmentation, BootstrapDecidesTheThirdFrameAndKeepsTheFirstFramesMoversOutO
         continue;
       }
       ASSERT_EQ(regions.size(), 1u) << "t = " << t;
-      EXPECT_NEAR(regions[0].azimuth_rad / kDeg, az_deg, 1.0) << "t = " << t;
+      // Frame 2's output also holds where it differs from both stored frames
+      // (bootstrap_difference_mask), which takes in the strip its textured disk left since frame 1
+      // (moved by less than its diameter): its region lags by ≈ 1.6° there, not after.
+      const double tolerance_deg = t == 2 ? 2.0 : 1.0;
+      EXPECT_NEAR(regions[0].azimuth_rad / kDeg, az_deg, tolerance_deg) << "t = " << t;
       EXPECT_NEAR(regions[0].elevation_rad / kDeg, 5.0, 1.0) << "t = " << t;
     }
+  }
+}
+
+TEST(Segmentation, BootstrapFrameFindsATexturedMoverOverlappingItsFirstPositions) {
+  // A textured disk of radius 6° moving 2°/frame covers most of its frame-2 place in frames 0 and 1:
+  // the two-sample background there is its own copy (or none), so the residual flags it in parts.
+  // Where frame 2 differs from both stored frames (its texture moved) gives the whole disk.
+  const auto at_frame_2 = [](bool difference_mask) {
+    World w;
+    SegmentationConfig cfg;
+    cfg.bootstrap_difference_mask = difference_mask;
+    MotionSegmenter seg(w.spec, w.valid, cfg);
+    std::vector<Region> regions;
+    for (int t = 0; t < 3; ++t)
+      regions = seg.process(w.frame(Eigen::Matrix3d::Identity(), {{(20 + 2.0 * t) * kDeg, 5 * kDeg, 6 * kDeg}}),
+                            Eigen::Matrix3d::Identity(), true);
+    return regions;
+  };
+  const auto regions = at_frame_2(true);
+  ASSERT_EQ(regions.size(), 1u);
+  EXPECT_NEAR(regions[0].azimuth_rad / kDeg, 24.0, 1.0);
+  EXPECT_NEAR(regions[0].elevation_rad / kDeg, 5.0, 1.0);
+  EXPECT_GT(regions[0].area_px, 0.7 * std::numbers::pi * 36) << "most of the disk (1 px/°)";
+  const auto without = at_frame_2(false);
+  double largest = 0;
+  for (const auto& r : without) largest = std::max(largest, r.area_px);
+  EXPECT_LT(largest, 0.7 * std::numbers::pi * 36) << "the synthetic no longer shows the residual's partial region";
+}
+
+TEST(Segmentation, SecondFrameReportsTheMoverNotThePlaceItLeft) {
+  // One stored frame: frame 1 differs from frame 0 where the disk is now and where it was; the place
+  // it left has its outline in frame 0 and is dropped. Nothing of it is stored: frame 2 is decided
+  // as without the key. (A disk moving by less than its diameter is one region with the place it
+  // left: 5°/frame, r 4°, lags 2.4° at frame 1; 10°/frame, the closing joins the two.)
+  const auto run = [](bool second_frame) {
+    World w;
+    SegmentationConfig cfg;
+    cfg.bootstrap_second_frame = second_frame;
+    MotionSegmenter seg(w.spec, w.valid, cfg);
+    std::vector<std::vector<Region>> out;
+    for (int t = 0; t < 4; ++t)
+      out.push_back(seg.process(w.frame(Eigen::Matrix3d::Identity(), {{(20 + 15.0 * t) * kDeg, 5 * kDeg, 4 * kDeg}}),
+                                Eigen::Matrix3d::Identity(), true));
+    return out;
+  };
+  const auto with = run(true), without = run(false);
+  EXPECT_TRUE(with[0].empty());
+  ASSERT_EQ(with[1].size(), 1u) << "the place the disk left (20°) is not reported";
+  EXPECT_NEAR(with[1][0].azimuth_rad / kDeg, 35.0, 1.0);
+  EXPECT_NEAR(with[1][0].elevation_rad / kDeg, 5.0, 1.0);
+  EXPECT_TRUE(without[1].empty());
+  for (int t : {2, 3}) {
+    ASSERT_EQ(with[t].size(), without[t].size()) << "t = " << t;
+    for (std::size_t k = 0; k < with[t].size(); ++k) EXPECT_EQ(with[t][k].area_px, without[t][k].area_px) << "t = " << t;
   }
 }
 
@@ -350,9 +408,11 @@ TEST(Segmentation, RegionBelowMinAreaIsReturnedDownToMinPartnerArea) {
     EXPECT_GE(with[t], c.min_partner_area_px) << "t = " << t;
     EXPECT_LT(with[t], c.min_area_px) << "t = " << t << ": the disk is no longer below min_area_px";
   }
+  // From t = 3 (the first frames are decided by differencing, which holds more than the disk).
   SegmentationConfig off;
   off.min_partner_area_px = off.min_area_px;
-  for (const double a : areas(off)) EXPECT_EQ(a, 0.0);
+  const auto without = areas(off);
+  for (std::size_t t = 3; t < without.size(); ++t) EXPECT_EQ(without[t], 0.0) << "t = " << t;
 }
 
 // A person pacing near the head: a disk much wider than its motion per frame slows down at its
