@@ -40,7 +40,7 @@ segmentation:                        # perception.md: ego-motion prediction + ro
   open_px: 3                         # [1, 31] px; opening kernel (removes specks)
   min_area_px: 30                    # [1, 100000] panorama px; smallest region kept
   min_partner_area_px: 15            # [1, min_area_px] panorama px; smallest region kept as the stereo partner of a region of
-                                     #   ≥ min_area_px in the other camera (not at the bootstrap frame; = min_area_px: off)
+                                     #   ≥ min_area_px in the other camera (on a still head only, not at the first frames; = min_area_px: off)
   valid_erode_px: 2                  # [0, 20] px kept away from the mirror ring's edges
   motion_levels: 3                   # [1, 6] pyramid levels of the dominant-motion fit
   motion_iterations: 4               # [1, 20] IRLS iterations per coarse level

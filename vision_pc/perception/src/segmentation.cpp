@@ -783,10 +783,14 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     regions = extract_regions(output_mask, score_, pano_bgr, spec_, config_.min_area_px);
   } else if (!illumination_event) {
     // Regions down to min_partner_area_px: the pipeline keeps those below min_area_px only as the
-    // stereo partner of a region of at least min_area_px in the other camera. Not in the first
-    // frames, whose differencing labels split a mover into pieces (near_static_far_mover frame 2:
-    // the far walker's head, 26 px, paired with its 37 px piece in 3-omni: a second false detection).
-    const int min_area_px = bootstrap ? config_.min_area_px : std::min(config_.min_area_px, config_.min_partner_area_px);
+    // stereo partner of a region of at least min_area_px in the other camera. Only on a head still
+    // as long as exact mode asks (a thin mover's still copy stored in one view): under a moving head
+    // the carry's small residues pair up (hil.eval at 640×480, head_moves_static_scene: 8.3 → 36.1 FP
+    // frames/100). Not in the first frames, whose differencing labels split a mover into pieces
+    // (near_static_far_mover frame 2: the far walker's head, 26 px, paired with its 37 px piece).
+    const bool still_head = frames_since_carry_ > std::max(config_.history_frames, config_.held_background_frames);
+    const int min_area_px =
+        bootstrap || !still_head ? config_.min_area_px : std::min(config_.min_area_px, config_.min_partner_area_px);
     regions = extract_regions(mask_, score_, pano_bgr, spec_, min_area_px);
   }
   if (stats) {
