@@ -11,6 +11,7 @@
 #include <limits>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <opencv2/imgproc.hpp>
 
 namespace panohead::perception {
@@ -555,10 +556,17 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   // whose two-sample decision relies on δ (with δ = 0 case 2's frame 2 had no decision on its
   // persons, whose samples then entered the held background as still).
   frames_since_carry_ = still ? std::min(frames_since_carry_ + 1, kNeverCarried) : 0;
-  exact_ = config_.exact_when_still && !bootstrap &&
-           frames_since_carry_ > std::max(config_.history_frames, config_.held_background_frames);
-  if (bootstrap) label_first_frames(seen_gray);
-  else if (config_.relabel_by_differencing && stack_.size() >= 2) relabel_missed_movers(seen_gray);
+  const bool still_head = frames_since_carry_ > std::max(config_.history_frames, config_.held_background_frames);
+  exact_ = config_.exact_when_still && !bootstrap && still_head;
+  // The robust σ of frame t − stored t−1 for the three-frame tests below, computed once per frame
+  // and only when one of them runs (stored t−1 does not change until the frame is stored).
+  std::optional<double> sigma_d_once;
+  const auto sigma_d = [&] {
+    if (!sigma_d_once) sigma_d_once = difference_sigma(seen_gray);
+    return *sigma_d_once;
+  };
+  if (bootstrap) label_first_frames(seen_gray, sigma_d());
+  else if (config_.relabel_by_differencing && stack_.size() >= 2) relabel_missed_movers(seen_gray, sigma_d());
 
   // 4. Background median (selective) and normalised residual.
   cv::Mat residual_mask;  // the bootstrap frame's residual mask before the ghost and static tests
@@ -750,7 +758,7 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   // swinging back over its own stored copy (hil.eval case 3), whose region the outline test drops.
   if (config_.ghost_moving_now && !bootstrap && !ghosts.empty() && !changed.empty() && stack_.size() >= 2 &&
       cv::countNonZero(ghosts) > 0) {
-    cv::Mat parts = rescue_moving_now_from_ghosts(seen_gray, background, changed, ghosts, mask_);
+    cv::Mat parts = rescue_moving_now_from_ghosts(seen_gray, background, changed, sigma_d(), ghosts, mask_);
     if (!parts.empty()) {
       if (fused_ghosts.empty()) fused_ghosts = parts;
       else cv::bitwise_or(fused_ghosts, parts, fused_ghosts);
@@ -776,10 +784,10 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
   close_output_mask(mask_);
   cv::Mat output_mask;  // frames 1 and 2's output where it differs from mask_ (which is stored)
   if (!illumination_event && bootstrap && config_.bootstrap_difference_mask && decided) {
-    output_mask = bootstrap_output(seen_gray, background, residual_mask, changed, noise_sigma, output_at_last);
+    output_mask = bootstrap_output(seen_gray, background, residual_mask, changed, noise_sigma, sigma_d(), output_at_last);
     regions = extract_regions(output_mask, score_, pano_bgr, spec_, config_.min_area_px);
   } else if (!illumination_event && config_.bootstrap && config_.bootstrap_second_frame && stack_.size() == 1) {
-    output_mask = second_frame_output(seen_gray);
+    output_mask = second_frame_output(seen_gray, sigma_d());
     regions = extract_regions(output_mask, score_, pano_bgr, spec_, config_.min_area_px);
   } else if (!illumination_event) {
     // Regions down to min_partner_area_px: the pipeline keeps those below min_area_px only as the
@@ -788,7 +796,6 @@ std::vector<Region> MotionSegmenter::process(const cv::Mat& pano_bgr, const Eige
     // the carry's small residues pair up (hil.eval at 640×480, head_moves_static_scene: 8.3 → 36.1 FP
     // frames/100). Not in the first frames, whose differencing labels split a mover into pieces
     // (near_static_far_mover frame 2: the far walker's head, 26 px, paired with its 37 px piece).
-    const bool still_head = frames_since_carry_ > std::max(config_.history_frames, config_.held_background_frames);
     const int min_area_px =
         bootstrap || !still_head ? config_.min_area_px : std::min(config_.min_area_px, config_.min_partner_area_px);
     regions = extract_regions(mask_, score_, pano_bgr, spec_, min_area_px);
@@ -893,7 +900,8 @@ double MotionSegmenter::difference_sigma(const cv::Mat& cur) {
 }
 
 cv::Mat MotionSegmenter::bootstrap_output(const cv::Mat& cur, const cv::Mat& background, const cv::Mat& residual_mask,
-                                          cv::Mat& changed, double noise_sigma, const cv::Mat& movers_at_last) {
+                                          cv::Mat& changed, double noise_sigma, double sigma_d,
+                                          const cv::Mat& movers_at_last) const {
   // Frame 2's background has two samples, and where one held a mover the median is half its copy
   // (or there is none): a mover overlapping its first positions is flagged in parts only (case 2's
   // checkered persons, near_static_far_mover's striped walker). Where frame 2 differs from both
@@ -901,7 +909,7 @@ cv::Mat MotionSegmenter::bootstrap_output(const cv::Mat& cur, const cv::Mat& bac
   // residual's mask, and the union passes the same ghost and static tests. Their outline test
   // reads the background's holes (no still sample in either stored frame) as frame 2 itself, an
   // edge on neither side: unseen (0) there, the holes' borders made a ghost of case 2's near person.
-  cv::Mat out = differs_from_both(cur, stack_[0].gray, stack_[1].gray, difference_sigma(cur), false);
+  cv::Mat out = differs_from_both(cur, stack_[0].gray, stack_[1].gray, sigma_d, false);
   if (!residual_mask.empty()) cv::bitwise_or(out, residual_mask, out);
   if (cv::countNonZero(out) == 0) return out;
   cv::Mat filled = background.clone();
@@ -922,13 +930,13 @@ cv::Mat MotionSegmenter::bootstrap_output(const cv::Mat& cur, const cv::Mat& bac
   return out;
 }
 
-cv::Mat MotionSegmenter::second_frame_output(const cv::Mat& cur) {
+cv::Mat MotionSegmenter::second_frame_output(const cv::Mat& cur, double sigma_d) const {
   // One stored frame: where frame 1 differs from frame 0 holds a mover's place now and the place
-  // it left (and what the parallax test excuses, as at any frame). A region whose outline is stronger in frame 0 than in frame 1 is the place it left
-  // (the ghost test with frame 0 as background); what is left is reported. Measured on hil.eval's 7
+  // it left (and what the parallax test excuses, as at any frame). A region whose outline is
+  // stronger in frame 0 than in frame 1 is the place it left (the ghost test with frame 0 as
+  // background); what is left is reported. Measured on hil.eval's 7
   // spools: every second-frame mover found, no false positive (docs/perception.md, branch boot).
   const cv::Mat& f0 = stack_[0].gray;
-  const double sigma_d = difference_sigma(cur);
   cv::Mat out = differs_from_both(cur, f0, f0, sigma_d, false);
   if (cv::countNonZero(out) == 0) return out;
   // Frame 0 stands in for the background in the parallax test (a near static object shifted).
@@ -967,11 +975,10 @@ cv::Mat MotionSegmenter::differs_from_both(const cv::Mat& mid, const cv::Mat& a,
   return m;
 }
 
-void MotionSegmenter::label_first_frames(const cv::Mat& cur) {
+void MotionSegmenter::label_first_frames(const cv::Mat& cur, double sigma_d) {
   // stack_[0] = frame t−1, stack_[1] = frame t−2, both carried into frame t.
   const cv::Mat& f1 = stack_[0].gray;
   const cv::Mat& f0 = stack_[1].gray;
-  const double sigma_d = difference_sigma(cur);
   const cv::Mat m0 = differs_from_both(f0, f1, cur, sigma_d), m1 = differs_from_both(f1, f0, cur, sigma_d);
   cv::bitwise_or(stack_[1].moving, m0, stack_[1].moving);
   cv::bitwise_or(stack_[0].moving, m1, stack_[0].moving);
@@ -995,13 +1002,13 @@ void MotionSegmenter::label_first_frames(const cv::Mat& cur) {
   }
 }
 
-void MotionSegmenter::relabel_missed_movers(const cv::Mat& cur) {
+void MotionSegmenter::relabel_missed_movers(const cv::Mat& cur, double sigma_d) {
   // Stored t−1 (stack_[0]) is marked moving where it differs from both t−2 and t: a mover that its
   // decision missed (an oscillating arm) would otherwise enter the selective median as still, and
   // a background of its copies hides it from then on. Where the held background took that sample
   // it holds no still value now (the one before is overwritten; an older stored sample need not
   // be still either: case 2's first frames hold a far person's copy).
-  const cv::Mat m = differs_from_both(stack_[0].gray, stack_[1].gray, cur, difference_sigma(cur));
+  const cv::Mat m = differs_from_both(stack_[0].gray, stack_[1].gray, cur, sigma_d);
   for (int i = 0; i < cur.rows; ++i) {
     const auto* o = m.ptr<std::uint8_t>(i);
     auto* mv = stack_[0].moving.ptr<std::uint8_t>(i);
@@ -1136,7 +1143,8 @@ cv::Mat MotionSegmenter::rescue_movers_from_ghosts(const cv::Mat& changed, const
 }
 
 cv::Mat MotionSegmenter::rescue_moving_now_from_ghosts(const cv::Mat& cur, const cv::Mat& background,
-                                                      const cv::Mat& changed, cv::Mat& ghosts, cv::Mat& mask) {
+                                                      const cv::Mat& changed, double sigma_d, cv::Mat& ghosts,
+                                                      cv::Mat& mask) const {
   // Three-frame differencing inside the ghost regions' changed pixels: "moving" where frame t
   // differs from t−1, from t−2 and from the background. At the frame an object leaves, its place
   // does too, but there t−1 still showed the object, as the background does: a part of at least
@@ -1147,7 +1155,6 @@ cv::Mat MotionSegmenter::rescue_moving_now_from_ghosts(const cv::Mat& cur, const
   cv::Mat candidates;
   cv::bitwise_and(ghosts, changed, candidates);
   if (cv::countNonZero(candidates) < config_.min_area_px) return {};
-  const double sigma_d = difference_sigma(cur);
   const auto s2 = static_cast<float>(sigma_d * sigma_d);
   const auto delta2 = static_cast<float>(misregistration_px() * misregistration_px());
   const auto thr2 = static_cast<float>(config_.threshold * config_.threshold);
@@ -1227,9 +1234,11 @@ void MotionSegmenter::keep_ghosts_with_new_edges(const cv::Mat& changed, const E
   cv::Mat moved = ghosts.clone();  // the ghost regions that changed since t−1
   remove_static_regions(changed, moved);
   if (cv::countNonZero(moved) == 0) return;
-  const EdgeImages prev_edge = edge_images(stack_.front().gray);
+  // t−1's edges are read at these regions' pixels and the row on either side (the 3×3 maximum).
+  const auto rows = set_rows(moved);
+  const EdgeImages prev_edge = edge_images(stack_.front().gray, {std::max(0, rows.first - 1), std::min(moved.rows, rows.second + 1)});
   cv::Mat labels;
-  const int n = cv::connectedComponents(moved, labels, 8, CV_32S);
+  const int n = label_rows(moved, labels, rows);
   cv::Mat fresh = cv::Mat::zeros(mask.size(), CV_8UC1);
   const auto floor_mag = static_cast<float>(2.0 * sigma);
   const auto ratio = static_cast<float>(config_.ghost_new_edge_ratio);

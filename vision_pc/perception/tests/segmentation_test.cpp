@@ -31,6 +31,19 @@ struct World {
 };
 
 Eigen::Matrix3d yaw(double a) { return head_rotation({0, a, 0, 0}); }
+
+// A still head and one disk at elevation 5° (its texture moving with it), at azimuth
+// az0_deg + step_deg·t in frame t: each frame's regions, frames 0 … frames − 1.
+std::vector<std::vector<Region>> still_head_disk_regions(const SegmentationConfig& c, int frames, double az0_deg,
+                                                         double step_deg, double radius_deg) {
+  const World w;
+  MotionSegmenter seg(w.spec, w.valid, c);
+  std::vector<std::vector<Region>> out;
+  for (int t = 0; t < frames; ++t)
+    out.push_back(seg.process(w.frame(Eigen::Matrix3d::Identity(), {{(az0_deg + step_deg * t) * kDeg, 5 * kDeg, radius_deg * kDeg}}),
+                              Eigen::Matrix3d::Identity(), true));
+  return out;
+}
 Eigen::Matrix3d pitch(double a) { return head_rotation({0, 0, a, 0}); }
 
 TEST(Segmentation, StaticHeadFindsTheMoverAtItsCurrentPosition) {
@@ -112,15 +125,9 @@ TEST(Segmentation, BootstrapFrameFindsATexturedMoverOverlappingItsFirstPositions
   // the two-sample background there is its own copy (or none), so the residual flags it in parts.
   // Where frame 2 differs from both stored frames (its texture moved) gives the whole disk.
   const auto at_frame_2 = [](bool difference_mask) {
-    World w;
     SegmentationConfig cfg;
     cfg.bootstrap_difference_mask = difference_mask;
-    MotionSegmenter seg(w.spec, w.valid, cfg);
-    std::vector<Region> regions;
-    for (int t = 0; t < 3; ++t)
-      regions = seg.process(w.frame(Eigen::Matrix3d::Identity(), {{(20 + 2.0 * t) * kDeg, 5 * kDeg, 6 * kDeg}}),
-                            Eigen::Matrix3d::Identity(), true);
-    return regions;
+    return still_head_disk_regions(cfg, 3, 20.0, 2.0, 6.0).back();
   };
   const auto regions = at_frame_2(true);
   ASSERT_EQ(regions.size(), 1u);
@@ -139,15 +146,9 @@ TEST(Segmentation, SecondFrameReportsTheMoverNotThePlaceItLeft) {
   // as without the key. (A disk moving by less than its diameter is one region with the place it
   // left: 5°/frame, r 4°, lags 2.4° at frame 1; 10°/frame, the closing joins the two.)
   const auto run = [](bool second_frame) {
-    World w;
     SegmentationConfig cfg;
     cfg.bootstrap_second_frame = second_frame;
-    MotionSegmenter seg(w.spec, w.valid, cfg);
-    std::vector<std::vector<Region>> out;
-    for (int t = 0; t < 4; ++t)
-      out.push_back(seg.process(w.frame(Eigen::Matrix3d::Identity(), {{(20 + 15.0 * t) * kDeg, 5 * kDeg, 4 * kDeg}}),
-                                Eigen::Matrix3d::Identity(), true));
-    return out;
+    return still_head_disk_regions(cfg, 4, 20.0, 15.0, 4.0);
   };
   const auto with = run(true), without = run(false);
   EXPECT_TRUE(with[0].empty());
@@ -392,14 +393,9 @@ TEST(Segmentation, ObjectThatStopsIsNoLongerReportedAsMoving) {
 // a region; not when min_partner_area_px equals min_area_px.
 TEST(Segmentation, RegionBelowMinAreaIsReturnedDownToMinPartnerArea) {
   const auto areas = [](const SegmentationConfig& c) {
-    World w;
-    MotionSegmenter seg(w.spec, w.valid, c);
     std::vector<double> a;
-    for (int t = 0; t < 8; ++t) {
-      const auto regions = seg.process(w.frame(Eigen::Matrix3d::Identity(), {{(20 + 5.0 * t) * kDeg, 5 * kDeg, 3.4 * kDeg}}),
-                                       Eigen::Matrix3d::Identity(), true);
+    for (const auto& regions : still_head_disk_regions(c, 8, 20.0, 5.0, 3.4))
       a.push_back(regions.size() == 1 ? regions[0].area_px : regions.empty() ? 0.0 : -1.0);
-    }
     return a;
   };
   const SegmentationConfig c;

@@ -177,13 +177,13 @@ class MotionSegmenter {
   // The bootstrap frame's output mask (bootstrap_difference_mask): its residual mask before the
   // ghost and static tests, joined to where frame 2 differs from both stored frames, then tested.
   cv::Mat bootstrap_output(const cv::Mat& cur, const cv::Mat& background, const cv::Mat& residual_mask, cv::Mat& changed,
-                           double noise_sigma, const cv::Mat& movers_at_last);
+                           double noise_sigma, double sigma_d, const cv::Mat& movers_at_last) const;
   // The second frame's output mask (bootstrap_second_frame): where it differs from frame 0, less
   // the regions whose outline frame 0 holds (the places a mover left).
-  cv::Mat second_frame_output(const cv::Mat& cur);
+  cv::Mat second_frame_output(const cv::Mat& cur, double sigma_d) const;
   // The output mask's cleaning: opening/closing, then the vertical closing (a walker's torso and feet).
   void close_output_mask(cv::Mat& mask) const;
-  void relabel_missed_movers(const cv::Mat& cur);
+  void relabel_missed_movers(const cv::Mat& cur, double sigma_d);
   // `changed`: changed_since_last()'s mask of frame t (the tests below all use the same rule).
   cv::Mat changed_since_last(const cv::Mat& cur, double sigma) const;
   cv::Mat remove_fused_ghosts(const cv::Mat& changed, const EdgeImages& cur_edge, const EdgeImages& bg_edge,
@@ -192,13 +192,13 @@ class MotionSegmenter {
   cv::Mat rescue_movers_from_ghosts(const cv::Mat& changed, const EdgeImages& cur_edge, const EdgeImages& bg_edge,
                                     cv::Mat& ghosts, cv::Mat& mask) const;
   cv::Mat rescue_moving_now_from_ghosts(const cv::Mat& cur, const cv::Mat& background, const cv::Mat& changed,
-                                        cv::Mat& ghosts, cv::Mat& mask);
+                                        double sigma_d, cv::Mat& ghosts, cv::Mat& mask) const;
   void suppress_misregistration(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
   void suppress_local_illumination(const cv::Mat& cur, const cv::Mat& background, double sigma, cv::Mat& mask) const;
   cv::Mat remove_ghosts(const EdgeImages& cur_edge, const EdgeImages& bg_edge, cv::Mat& mask) const;
   void keep_ghosts_with_new_edges(const cv::Mat& changed, const EdgeImages& cur_edge, const EdgeImages& bg_edge,
                                   double sigma, cv::Mat& ghosts, cv::Mat& mask) const;
-  void label_first_frames(const cv::Mat& cur);
+  void label_first_frames(const cv::Mat& cur, double sigma_d);
 
   PanoramaSpec spec_;
   cv::Mat valid_;
